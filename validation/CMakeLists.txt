@@ -13,3 +13,8 @@ foreach(case IN LISTS GRAINPILE_VALIDATION_CASES)
   add_test(NAME validation_${case} COMMAND ${case} --quick)
   set_tests_properties(validation_${case} PROPERTIES LABELS validation TIMEOUT 120)
 endforeach()
+
+# The statistics study's quick check (statistics_quick.py): the preparation map's findings
+# that must hold, on the study pile with short tilts; needs the grainpile executable.
+add_test(NAME validation_statistics COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/statistics_quick.py ${PROJECT_BINARY_DIR})
+set_tests_properties(validation_statistics PROPERTIES LABELS validation TIMEOUT 300)
