@@ -79,9 +79,12 @@ def setting_value(name):
 def plot_steps(results):
     rows = read_rows(results / "steps.csv")
     models = sorted({r["model"] for r in rows})
-    quantities = (("theta_mean", "theta_sd", "Theta_aval [deg]"), ("tau_after", "tau_after_err", "tau after onset"),
+    quantities = (("theta_mean", "theta_sd", "Theta_aval [deg]"),
+                  ("tau_below_fixed", "tau_below_fixed_err", "tau below onset\n(s_min = bin width)"),
+                  ("tau_after_fixed", "tau_after_fixed_err", "tau after onset\n(s_min = bin width)"),
+                  ("tau_after", "tau_after_err", "tau after onset\n(s_min by KS)"),
                   ("tW_mean", "tW_sd", "t_W [s]"), ("taval_mean", "taval_sd", "t_aval [s]"))
-    fig, axes = plt.subplots(len(quantities), 2, figsize=(11, 3 * len(quantities)), squeeze=False)
+    fig, axes = plt.subplots(len(quantities), 2, figsize=(11, 2.6 * len(quantities)), squeeze=False)
     for col, kind in enumerate(("verlet", "arkode")):
         for row, (key, err, label) in enumerate(quantities):
             ax = axes[row][col]
@@ -103,8 +106,10 @@ def plot_steps(results):
             ax.set_xscale("log")
             ax.set_ylabel(label)
             ax.set_xlabel("Verlet dt [s]" if kind == "verlet" else "ARKODE DP45 rtol")
-            ax.legend(fontsize=8)
-    fig.suptitle("Statistics against the step (mean ± sd over seeds; tau: pooled MLE ± its standard error)")
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=8)
+    fig.suptitle("Statistics against the step, 158-grain pile, 6 seeds per point\n"
+                 "(Theta, t_W, t_aval: mean ± sd over seeds; tau: MLE of the pooled samples ± its standard error)")
     fig.tight_layout()
     fig.savefig(results / "statistics_steps.png", dpi=110)
     plt.close(fig)

@@ -5,7 +5,7 @@ preparation map, and the paper-reproduction table.
     python3 validation/statistics_study.py run    [--build build] [--work DIR] [--jobs 2] [STUDY ...]
     python3 validation/statistics_study.py report [--build build] [--work DIR] [STUDY ...]
 
-STUDY is any of: map, steps, paper (default: all three, in that order).
+STUDY is any of: map, steps, paper, full (default: all four, in that order).
 
 `run` launches every ensemble of the chosen studies through `grainpile ensemble` (one
 directory per study point under WORK, default BUILD/statistics); ensembles resume, so an
@@ -93,6 +93,7 @@ MAP_POINTS = {
     # are what lowers the angle: more of each, and the two combined
     "vacancy0.20": prep(pile__vacancy_fraction=0.20, prepare__drag_rate=100),
     "spread0.01": prep(pile__spacing_factor=1.10, pile__size_spread=0.01, prepare__drag_rate=100),
+    "spread0.03": prep(pile__spacing_factor=1.10, pile__size_spread=0.03, prepare__drag_rate=100),
     "spread0.07": prep(pile__spacing_factor=1.10, pile__size_spread=0.07, prepare__drag_rate=100),
     "spread0.02_s1.05": prep(pile__spacing_factor=1.05, pile__size_spread=0.02, prepare__drag_rate=100),
     "spread0.02_vac0.05": prep(pile__spacing_factor=1.10, pile__size_spread=0.02,
@@ -129,7 +130,21 @@ PAPER_SEEDS = 8
 # exponents came closest to the paper's.
 CLOSEST_PREP = "spread0.07"
 
-STUDIES = ["map", "steps", "paper"]
+# The paper's own pile and protocol (1196 grains, t_max 1 s, 0.5 s settling) for the
+# closest preparation: does what the study pile found hold at full size, and at the
+# paper's step?
+FULL = {**COMMON, "pile.layers": "[300,298,300,298]", "protocol.t_max": "1.0",
+        "protocol.post_onset_time": "0.1", "prepare.settle_time": "0.5"}
+# (preparation, integrator settings, seeds): the closest preparation of the study pile at
+# the study's step and at the paper's, then smaller size spreads (the full pile, with its
+# 1 s tilts, slid at a lower angle than the study pile).
+FULL_SETTINGS = {"verlet_dt2e-6": (CLOSEST_PREP, {"integrator.dt": "2e-6"}, 4),
+                 "verlet_dt1e-7": (CLOSEST_PREP, {"integrator.dt": "1e-7"}, 1),
+                 "spread0.05_verlet_dt2e-6": ("spread0.05", {"integrator.dt": "2e-6"}, 4),
+                 "spread0.03_verlet_dt2e-6": ("spread0.03", {"integrator.dt": "2e-6"}, 4)}
+FULL_MODELS = ["A_eta0.95", "B_e0.75"]
+
+STUDIES = ["map", "steps", "paper", "full"]
 
 
 def points(study):
@@ -151,6 +166,11 @@ def points(study):
                 for integ, s in PAPER_INTEGRATORS.items():
                     out.append((f"paper/{model}/{prep_name}/{integ}",
                                 {**COMMON, **MODELS[model], **p, **s}, PAPER_SEEDS))
+    elif study == "full":
+        for name, (prep_name, s, seeds) in FULL_SETTINGS.items():
+            for model in FULL_MODELS:
+                out.append((f"full/{model}/{name}",
+                            {**FULL, **MODELS[model], **MAP_POINTS[prep_name], **s}, seeds))
     else:
         raise SystemExit(f"error: unknown study {study!r} (one of {', '.join(STUDIES)})")
     for _, settings, _ in out:  # ARKODE's steps follow rtol: grainpile refuses a dt with it
@@ -174,6 +194,8 @@ def run(args):
     status = 0
     for study in args.studies:
         for rel, settings, seeds in points(study):
+            if args.only and not any(o in rel for o in args.only):
+                continue
             out = work / rel
             cmd = [exe, "ensemble", "--preset", "quick", "--seeds", str(seeds), "--out", str(out),
                    "--jobs", str(args.jobs), "--quiet"]
@@ -262,9 +284,10 @@ class Fitter:
         self.min_s = min_s
         self.cache = {}
 
-    def fit(self, s, bin_width, spread=False):
+    def fit(self, s, bin_width, spread=False, s_min=None):
+        """The MLE of the samples >= the movement threshold; s_min by KS unless given."""
         s = [v for v in s if v >= self.min_s]
-        key = (tuple(sorted(s)), bin_width, spread)
+        key = (tuple(sorted(s)), bin_width, spread, s_min)
         if key in self.cache:
             return self.cache[key]
         result = None
@@ -276,6 +299,8 @@ class Fitter:
                    "--bin-width", str(bin_width), "--min-s", str(self.min_s)]
             if spread:
                 cmd.append("--spread")
+            if s_min is not None:
+                cmd += ["--s-min", str(s_min)]
             proc = subprocess.run(cmd, capture_output=True, text=True)
             os.unlink(name)
             if proc.returncode == 0:
@@ -311,6 +336,15 @@ def fmt_fit(r, digits=2):
     if r is None:
         return "-"
     return f"{r['tau']:.{digits}f} ± {r['stderr']:.{digits}f} ({r['tail']}/{r['n']})"
+
+
+def fmt_tau(st, key):
+    """The headline tau (s_min = one bin width), else the KS choice, marked as such."""
+    if st.tau_fixed[key] is not None:
+        return fmt_fit(st.tau_fixed[key])
+    if st.tau_pooled[key] is not None:
+        return "KS: " + fmt_fit(st.tau_pooled[key])
+    return "-"
 
 
 def pooled(groups):
@@ -354,6 +388,9 @@ class PointStats:
         self.tau_pooled = {k: fitter.fit(pooled(f(m) for m in self.members), bw)
                            for k, f in self.sel.items()}
         self.tau_members = {k: per_member(f) for k, f in self.sel.items()}
+        # the same pooled samples with s_min fixed at one bin width (no KS choice of the tail)
+        self.tau_fixed = {k: fitter.fit(pooled(f(m) for m in self.members), bw, s_min=bw)
+                          for k, f in self.sel.items()}
         # moving grains: fraction of surface-grain samples at 14 degrees that moved 2 um
         s14 = pooled(m.at_end(14.0) for m in self.members)
         self.moving14 = (sum(1 for v in s14 if v >= fitter.min_s) / len(s14)) if s14 else None
@@ -389,7 +426,7 @@ def num(v, digits=6):
 
 def report_map(work, fitter, figures):
     header = ["model", "preparation", "members", "Theta_aval [deg]", "moving at 14 deg",
-              "tau 14 deg (pooled)", "tau below onset (pooled)", "tau after onset (pooled)",
+              "tau 14 deg", "tau below onset", "tau after onset", "tau after onset, s_min by KS",
               "t_W [s]", "t_aval [s]"]
     rows, csv_rows = [], []
     for model in MAP_MODELS:
@@ -400,10 +437,14 @@ def report_map(work, fitter, figures):
                 continue
             rows.append([model, name, st.n, st.theta_text(),
                          "-" if st.moving14 is None else f"{100 * st.moving14:.0f} %",
-                         fmt_fit(st.tau_pooled["14"]), fmt_fit(st.tau_pooled["below"]),
-                         fmt_fit(st.tau_pooled["after"]), fmt(*st.t_w, 3), fmt(*st.t_aval, 3)])
+                         fmt_tau(st, "14"), fmt_tau(st, "below"),
+                         fmt_tau(st, "after"), fmt_fit(st.tau_pooled["after"]),
+                         fmt(*st.t_w, 3), fmt(*st.t_aval, 3)])
             csv_rows.append([model, name, st.n, st.no_slide, num(st.theta[0]), num(st.theta[1]),
                              num(st.moving14)] +
+                            sum(([num((st.tau_fixed[k] or {}).get("tau")),
+                                  num((st.tau_fixed[k] or {}).get("stderr"))]
+                                 for k in ("14", "below", "after")), []) +
                             sum(([num((st.tau_pooled[k] or {}).get("tau")),
                                   num((st.tau_pooled[k] or {}).get("stderr"))]
                                  for k in ("14", "below", "after")), []) +
@@ -413,14 +454,15 @@ def report_map(work, fitter, figures):
     write_csv(RESULTS / "map.csv",
               ["model", "preparation", "members", "no_slide", "theta_mean", "theta_sd", "moving14",
                "tau14", "tau14_err", "tau_below", "tau_below_err", "tau_after", "tau_after_err",
-               "tW_mean", "tW_sd", "taval_mean", "taval_sd", "member_wall_s"], csv_rows)
+               "tau14_ks", "tau14_ks_err", "tau_below_ks", "tau_below_ks_err", "tau_after_ks",
+               "tau_after_ks_err", "tW_mean", "tW_sd", "taval_mean", "taval_sd", "member_wall_s"], csv_rows)
     figures.append("map")
 
 
 def report_steps(work, fitter, figures):
     header = ["model", "integrator setting", "members", "Theta_aval [deg]",
-              "tau below onset (pooled)", "tau after onset (pooled)", "t_W [s]", "t_aval [s]",
-              "t_aval >= t_W", "CPU s per member"]
+              "tau below onset: s_min by KS", "s_min = bin width", "tau after onset: s_min by KS",
+              "s_min = bin width", "t_W [s]", "t_aval [s]", "t_aval >= t_W", "wall s per member"]
     rows, csv_rows = [], []
     for model in STEP_MODELS:
         bw = float(MODELS[model]["observe.bin_width"])
@@ -430,18 +472,23 @@ def report_steps(work, fitter, figures):
                 continue
             held, total = st.order_held
             rows.append([model, name, st.n, st.theta_text(), fmt_fit(st.tau_pooled["below"]),
-                         fmt_fit(st.tau_pooled["after"]), fmt(*st.t_w, 3), fmt(*st.t_aval, 3),
+                         fmt_fit(st.tau_fixed["below"]), fmt_fit(st.tau_pooled["after"]),
+                         fmt_fit(st.tau_fixed["after"]), fmt(*st.t_w, 3), fmt(*st.t_aval, 3),
                          f"{held} of {total}", f"{st.wall / st.n:.0f}"])
             csv_rows.append([model, name, st.n, st.no_slide, num(st.theta[0]), num(st.theta[1])] +
                             sum(([num((st.tau_pooled[k] or {}).get("tau")),
                                   num((st.tau_pooled[k] or {}).get("stderr"))]
+                                 for k in ("below", "after")), []) +
+                            sum(([num((st.tau_fixed[k] or {}).get("tau")),
+                                  num((st.tau_fixed[k] or {}).get("stderr"))]
                                  for k in ("below", "after")), []) +
                             [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
                              held, total, f"{st.wall / st.n:.1f}"])
     write_table(RESULTS / "steps.md", header, rows)
     write_csv(RESULTS / "steps.csv",
               ["model", "setting", "members", "no_slide", "theta_mean", "theta_sd", "tau_below",
-               "tau_below_err", "tau_after", "tau_after_err", "tW_mean", "tW_sd", "taval_mean",
+               "tau_below_err", "tau_after", "tau_after_err", "tau_below_fixed", "tau_below_fixed_err",
+               "tau_after_fixed", "tau_after_fixed_err", "tW_mean", "tW_sd", "taval_mean",
                "taval_sd", "order_held", "order_total", "member_wall_s"], csv_rows)
     figures.append("steps")
 
@@ -471,19 +518,31 @@ def systematic(fitter, st, bw):
         per = mean_sd([f["tau"] for f in fits if f is not None])
         if per[0] is not None:
             choices.append((f"s at {when}, mean of {per[2]} members' fits", per[0]))
+    # s_min fixed at two bin widths, and the onset tilt pooled with the tilt below it (whose
+    # partial slides the paper may have counted), both with s at the end of the tilt
+    end = pooled(m.at_end(m.theta) for m in st.members if m.theta is not None)
+    r = fitter.fit(end, bw, s_min=2 * bw)
+    if r is not None:
+        choices.append((f"s at end, pooled, s_min = 2 bin widths {2 * bw:g} m", r["tau"]))
+    with_below = end + pooled(m.at_end(m.theta - 1) for m in st.members if m.theta is not None)
+    for label, s_min in (("s_min = bin width", bw), ("s_min by KS", None)):
+        r = fitter.fit(with_below, bw, s_min=s_min)
+        if r is not None:
+            choices.append((f"s at end, onset tilt pooled with the tilt below, {label}", r["tau"]))
     taus = [t for _, t in choices]
     return (min(taus), max(taus), choices) if taus else (None, None, choices)
 
 
 def report_paper(work, fitter, figures):
     header = ["case", "preparation", "integrator", "members", "Theta_aval [deg]",
-              "tau at 14 deg", "tau just below onset", "tau after onset (stat.)",
-              "tau after onset: systematic range", "t_W [s]", "t_aval [s]", "t_aval >= t_W"]
+              "tau at 14 deg", "tau just below onset", "tau after onset",
+              "tau after onset, s_min by KS", "tau after onset: range over analysis choices",
+              "t_W [s]", "t_aval [s]", "t_aval >= t_W"]
     rows, csv_rows, sys_rows = [], [], []
     for model in MODELS:
         bw = float(MODELS[model]["observe.bin_width"])
         p = PAPER_ROWS[model]
-        rows.append([model, "**paper**", "Verlet dt 1e-7", "1", p[0], p[1], p[2], p[3], "-", p[4], p[5], p[6]])
+        rows.append([model, "**paper**", "Verlet dt 1e-7", "1", p[0], p[1], p[2], p[3], "-", "-", p[4], p[5], p[6]])
         for prep_name in PAPER_PREPS:
             for integ in PAPER_INTEGRATORS:
                 st = PointStats(work / "paper" / model / prep_name / integ, fitter, bw)
@@ -494,18 +553,15 @@ def report_paper(work, fitter, figures):
                 label = prep_name if prep_name == "literal" else f"closest ({CLOSEST_PREP})"
                 setting = "Verlet dt 2e-6" if integ == "verlet" else "ARKODE DP45 rtol 1e-6"
 
-                def both(k):
-                    pm = st.tau_members[k]
-                    text = fmt_fit(st.tau_pooled[k])
-                    if pm[2] >= 2:
-                        text += f"; members {fmt(*pm)} (n={pm[2]})"
-                    return text
-                rows.append([model, label, setting, st.n, st.theta_text(), both("14"), both("below"),
-                             both("after"), "-" if lo is None else f"{lo:.2f} ... {hi:.2f}",
+                rows.append([model, label, setting, st.n, st.theta_text(), fmt_tau(st, "14"),
+                             fmt_tau(st, "below"), fmt_tau(st, "after"),
+                             fmt_fit(st.tau_pooled["after"]), "-" if lo is None else f"{lo:.2f} ... {hi:.2f}",
                              fmt(*st.t_w, 3), fmt(*st.t_aval, 3), f"{held} of {total}"])
                 csv_rows.append([model, prep_name, integ, st.n, st.no_slide, num(st.theta[0]),
                                  num(st.theta[1])] +
-                                sum(([num((st.tau_pooled[k] or {}).get("tau")),
+                                sum(([num((st.tau_fixed[k] or {}).get("tau")),
+                                      num((st.tau_fixed[k] or {}).get("stderr")),
+                                      num((st.tau_pooled[k] or {}).get("tau")),
                                       num((st.tau_pooled[k] or {}).get("stderr")),
                                       num(st.tau_members[k][0]), num(st.tau_members[k][1]),
                                       st.tau_members[k][2]]
@@ -526,15 +582,54 @@ def report_paper(work, fitter, figures):
     write_table(RESULTS / "paper.md", header, rows)
     write_csv(RESULTS / "paper.csv",
               ["model", "preparation", "integrator", "members", "no_slide", "theta_mean", "theta_sd",
-               "tau14", "tau14_err", "tau14_members_mean", "tau14_members_sd", "tau14_members_n",
-               "tau_below", "tau_below_err", "tau_below_members_mean", "tau_below_members_sd",
-               "tau_below_members_n", "tau_after", "tau_after_err", "tau_after_members_mean",
+               "tau14", "tau14_err", "tau14_ks", "tau14_ks_err", "tau14_members_mean",
+               "tau14_members_sd", "tau14_members_n",
+               "tau_below", "tau_below_err", "tau_below_ks", "tau_below_ks_err", "tau_below_members_mean",
+               "tau_below_members_sd", "tau_below_members_n",
+               "tau_after", "tau_after_err", "tau_after_ks", "tau_after_ks_err", "tau_after_members_mean",
                "tau_after_members_sd", "tau_after_members_n", "tau_after_sys_min", "tau_after_sys_max",
                "tW_mean", "tW_sd", "taval_mean", "taval_sd", "order_held", "order_total",
                "member_wall_s"], csv_rows)
     write_csv(RESULTS / "paper_tau_choices.csv",
               ["model", "preparation", "integrator", "choice", "tau_after"], sys_rows)
     figures.append("paper")
+
+
+def report_full(work, fitter, figures):
+    header = ["model", "preparation", "integrator", "members", "Theta_aval [deg]", "moving at 14 deg",
+              "tau at 14 deg", "tau just below onset", "tau after onset", "t_W [s]", "t_aval [s]",
+              "t_aval >= t_W", "wall s per member"]
+    rows, csv_rows = [], []
+    for model in FULL_MODELS:
+        bw = float(MODELS[model]["observe.bin_width"])
+        for name, (prep_name, s, _) in FULL_SETTINGS.items():
+            st = PointStats(work / "full" / model / name, fitter, bw)
+            if st.n == 0:
+                continue
+            held, total = st.order_held
+            rows.append([model, prep_name, f"Verlet dt {s['integrator.dt']}", st.n, st.theta_text(),
+                         "-" if st.moving14 is None else f"{100 * st.moving14:.0f} %",
+                         fmt_tau(st, "14"), fmt_tau(st, "below"), fmt_tau(st, "after"),
+                         fmt(*st.t_w, 3), fmt(*st.t_aval, 3), f"{held} of {total}", f"{st.wall / st.n:.0f}"])
+            csv_rows.append([model, prep_name, s["integrator.dt"], st.n, st.no_slide, num(st.theta[0]),
+                             num(st.theta[1]), num(st.moving14)] +
+                            sum(([num((st.tau_fixed[k] or {}).get("tau")),
+                                  num((st.tau_fixed[k] or {}).get("stderr"))]
+                                 for k in ("14", "below", "after")), []) +
+                            [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
+                             held, total, f"{st.wall / st.n:.1f}"])
+    for model in FULL_MODELS:  # the analysis figures of seed 1 at the study's step
+        member = work / "full" / model / "verlet_dt2e-6" / "members" / "base" / "seed-1"
+        if (member / "summary.json").exists():
+            target = RESULTS / "figures" / f"full_{model}"
+            target.mkdir(parents=True, exist_ok=True)
+            subprocess.call([fitter.exe, "plot", str(member), "--out", str(target)], stdout=subprocess.DEVNULL)
+    write_table(RESULTS / "full.md", header, rows)
+    write_csv(RESULTS / "full.csv",
+              ["model", "preparation", "dt", "members", "no_slide", "theta_mean", "theta_sd", "moving14",
+               "tau14", "tau14_err", "tau_below", "tau_below_err", "tau_after", "tau_after_err",
+               "tW_mean", "tW_sd", "taval_mean", "taval_sd", "order_held", "order_total",
+               "member_wall_s"], csv_rows)
 
 
 def report(args):
@@ -544,7 +639,7 @@ def report(args):
     fitter = Fitter(exe, args.min_s)
     figures = []
     for study in args.studies:
-        {"map": report_map, "steps": report_steps, "paper": report_paper}[study](work, fitter, figures)
+        {"map": report_map, "steps": report_steps, "paper": report_paper, "full": report_full}[study](work, fitter, figures)
         print(f"== {study}: {RESULTS / (study + '.md')}")
     script = HERE / "plot_statistics.py"
     if script.exists():
@@ -560,9 +655,11 @@ def main():
     parser.add_argument("--build", default="build")
     parser.add_argument("--work", default=None, help="member runs (default BUILD/statistics)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--only", action="append", default=[],
+                        help="run: only the points whose directory contains this text (repeatable)")
     parser.add_argument("--min-s", type=float, default=2e-6, help="movement threshold [m]")
     parser.add_argument("--python", default=sys.executable, help="python with matplotlib for the figures")
-    args = parser.parse_args()
+    args = parser.parse_intermixed_args()
     if args.work is None:
         args.work = str(Path(args.build) / "statistics")
     for s in args.studies:
