@@ -17,6 +17,7 @@
 
 #include "config.hpp"
 #include "exit_code.hpp"
+#include "grainpile/analysis/histogram.hpp"
 #include "grainpile/core/error.hpp"
 #include "grainpile/model/pile.hpp"
 #include "grainpile/protocol/checkpoint.hpp"
@@ -119,16 +120,17 @@ class OutputSink final : public protocol::ProtocolSink {
       if (tag != "grid") table << tag << ',';
       table << grains[k] << ',' << s[k] << '\n';
     }
-    // D(s): counts in bins of the model's width, from 0 to the largest s.
+    // D(s): counts in bins of the model's width, from 0 to the largest s (one empty bin
+    // when there is no surface grain).
     const double w = config_.binWidth;
-    double sMax = 0;
-    for (double v : s) sMax = std::max(sMax, v);
-    const std::size_t bins = std::size_t(std::floor(sMax / w)) + 1;
-    std::vector<std::size_t> counts(bins, 0);
-    for (double v : s) ++counts[std::min(bins - 1, std::size_t(std::floor(v / w)))];
-    for (std::size_t b = 0; b < bins; ++b)
-      dsd_ << tiltDeg << ',' << t << ',' << tag << ',' << double(b) * w << ',' << double(b + 1) * w
-           << ',' << counts[b] << '\n';
+    if (s.empty()) {
+      dsd_ << tiltDeg << ',' << t << ',' << tag << ',' << 0.0 << ',' << w << ",0\n";
+      return;
+    }
+    const analysis::Histogram h = analysis::Histogram::linear(s, w);
+    for (std::size_t b = 0; b < h.binCount(); ++b)
+      dsd_ << tiltDeg << ',' << t << ',' << tag << ',' << h.edges()[b] << ',' << h.edges()[b + 1]
+           << ',' << h.counts()[b] << '\n';
   }
   void onRoughness(double tiltDeg, double t, double w, double top) override {
     roughness_ << tiltDeg << ',' << t << ',' << w << ',' << top << '\n';
