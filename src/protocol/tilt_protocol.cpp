@@ -151,6 +151,13 @@ double energyBudget(const model::System& system, const double* y, double sigma) 
   return std::max(budget, floor);
 }
 
+/// Kinetic energy below which motion counts as arrested: (1/2) sum m v^2 at the arrest speed.
+double arrestEnergy(const model::System& system, double arrestSpeed) {
+  double e = 0.0;
+  for (double m : system.mass()) e += 0.5 * m * arrestSpeed * arrestSpeed;
+  return e;
+}
+
 }  // namespace
 
 ProtocolState TiltProtocol::initialState() const {
@@ -171,8 +178,7 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   restartIntegrator();
   const double sigma = 2 * modelParams_.grain.radius;
   if (ps.chunks == 0) ps.energyBudget = energyBudget(*system_, ps.state.data(), sigma);
-  double arrestEnergy = 0.0;
-  for (double m : system_->mass()) arrestEnergy += 0.5 * m * protocol_.arrestSpeed * protocol_.arrestSpeed;
+  const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
   State& state = ps.state;
   const double dt = protocol_.checkInterval;
   const std::uint64_t every = protocol_.chunksPerCheckpoint();
@@ -184,7 +190,7 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
     checkEnergy(state.time, state.data(), ps.energyBudget);
     result.kineticEnergy = system_->kineticEnergy(state.data());
     sink.onProgress(protocol_.tiltStartDeg, state.time, protocol_.settleTime);
-    if (result.kineticEnergy < arrestEnergy && state.time >= 2 * dt) {
+    if (result.kineticEnergy < arrestKinetic && state.time >= 2 * dt) {
       result.arrested = true;
       break;
     }
@@ -282,8 +288,7 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
   }
   observe::CompositeObserver observers({&displacement, &roughness});
 
-  double arrestEnergy = 0.0;
-  for (double m : system_->mass()) arrestEnergy += 0.5 * m * protocol_.arrestSpeed * protocol_.arrestSpeed;
+  const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
   std::size_t deliveredDisplacements = 0, deliveredRoughness = 0;
   auto deliver = [&]() {
     const auto& samples = displacement.samples();
@@ -328,7 +333,7 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
     sink.onEnergy(tiltDeg, state.time, kinetic, system_->potentialEnergy(state.data()),
                   state.aux()[0]);
     sink.onProgress(tiltDeg, state.time, tp.tEnd);
-    if (!result.onset && state.time >= protocol_.minTiltDuration && kinetic < arrestEnergy) {
+    if (!result.onset && state.time >= protocol_.minTiltDuration && kinetic < arrestKinetic) {
       result.arrested = true;
       break;
     }
