@@ -3,7 +3,9 @@
 #   bash validation/run_all.sh BUILD_DIR [--force]
 # Builds the case executables in BUILD_DIR (configured already, e.g. by `cmake -S . -B build`),
 # writes CSV files, logs and figures into validation/results/, and skips a case whose
-# output CSV exists unless --force is given (so an interrupted study resumes).
+# output CSV exists unless --force is given (so an interrupted study resumes). Then runs the
+# statistics study (statistics_study.py run + report; STUDY_JOBS members at once, default 2),
+# which resumes by itself.
 # Wall time per case goes to validation/results/timings.txt. JOBS (default 1) sets the
 # build parallelism. Exit status: 0 if every case passed, 1 otherwise.
 set -uo pipefail
@@ -48,7 +50,14 @@ if [[ -z "$py" ]]; then
 fi
 for script in "$here"/plot_*.py; do
   [[ "$(basename "$script")" == plot_common.py ]] && continue
+  [[ "$(basename "$script")" == plot_statistics.py ]] && continue  # drawn by statistics_study.py report
   echo "== $(basename "$script")"
   "$py" "$script" "$out" || status=1
 done
+# The statistics half: ensembles of the tilt protocol (about 2.5 hours on 2 cores; finished
+# members are not run again), then its tables and figures in results/statistics/.
+echo "== statistics_study.py run (member runs in $build/statistics)"
+cmake --build "$build" -j"${JOBS:-1}" --target grainpile_app || exit 1
+"$py" "$here/statistics_study.py" run --build "$build" --jobs "${STUDY_JOBS:-2}" || status=1
+"$py" "$here/statistics_study.py" report --build "$build" --python "$py" || status=1
 exit $status

@@ -94,6 +94,7 @@ MAP_POINTS = {
     "vacancy0.20": prep(pile__vacancy_fraction=0.20, prepare__drag_rate=100),
     "spread0.01": prep(pile__spacing_factor=1.10, pile__size_spread=0.01, prepare__drag_rate=100),
     "spread0.03": prep(pile__spacing_factor=1.10, pile__size_spread=0.03, prepare__drag_rate=100),
+    "spread0.04": prep(pile__spacing_factor=1.10, pile__size_spread=0.04, prepare__drag_rate=100),
     "spread0.07": prep(pile__spacing_factor=1.10, pile__size_spread=0.07, prepare__drag_rate=100),
     "spread0.02_s1.05": prep(pile__spacing_factor=1.05, pile__size_spread=0.02, prepare__drag_rate=100),
     "spread0.02_vac0.05": prep(pile__spacing_factor=1.10, pile__size_spread=0.02,
@@ -139,8 +140,9 @@ FULL = {**COMMON, "pile.layers": "[300,298,300,298]", "protocol.t_max": "1.0",
 # the study's step and at the paper's, then smaller size spreads (the full pile, with its
 # 1 s tilts, slid at a lower angle than the study pile).
 FULL_SETTINGS = {"verlet_dt2e-6": (CLOSEST_PREP, {"integrator.dt": "2e-6"}, 4),
-                 "verlet_dt1e-7": (CLOSEST_PREP, {"integrator.dt": "1e-7"}, 1),
+                 "verlet_dt1e-7": (CLOSEST_PREP, {"integrator.dt": "1e-7"}, 2),
                  "spread0.05_verlet_dt2e-6": ("spread0.05", {"integrator.dt": "2e-6"}, 4),
+                 "spread0.04_verlet_dt2e-6": ("spread0.04", {"integrator.dt": "2e-6"}, 4),
                  "spread0.03_verlet_dt2e-6": ("spread0.03", {"integrator.dt": "2e-6"}, 4)}
 FULL_MODELS = ["A_eta0.95", "B_e0.75"]
 
@@ -307,8 +309,12 @@ class Fitter:
                 doc = json.loads(proc.stdout)
                 r = doc["results"][0]
                 if r.get("fitted"):
+                    prefer = {c["alternative"]: c["preferred"] for c in r["details"].get("comparisons", [])}
                     result = {"tau": r["tau"], "stderr": r["tau_stderr"], "n": len(s),
-                              "tail": r["details"]["tail_count"], "s_min": r["s_min_m"]}
+                              "tail": r["details"]["tail_count"], "s_min": r["s_min_m"],
+                              "ks": r["details"].get("ks_distance"),
+                              "vs_exponential": prefer.get("exponential", ""),
+                              "vs_lognormal": prefer.get("lognormal", "")}
                     if spread:
                         result["choices"] = [c for c in doc["spread"]["choices"]
                                              if c.get("method") == "mle" and "tau" in c]
@@ -336,6 +342,19 @@ def fmt_fit(r, digits=2):
     if r is None:
         return "-"
     return f"{r['tau']:.{digits}f} ± {r['stderr']:.{digits}f} ({r['tail']}/{r['n']})"
+
+
+def tau_cells(fits, keys):
+    """CSV cells tau, stderr for each key of a {key: fit or None} map."""
+    return [num((fits[k] or {}).get(field)) for k in keys for field in ("tau", "stderr")]
+
+
+def fit_quality(r):
+    """KS distance of the power-law fit and what the likelihood-ratio tests prefer."""
+    if r is None:
+        return "-"
+    ks = "-" if r.get("ks") is None else f"{r['ks']:.2f}"
+    return f"D = {ks}; vs exponential: {r['vs_exponential'] or '-'}; vs lognormal: {r['vs_lognormal'] or '-'}"
 
 
 def fmt_tau(st, key):
@@ -442,12 +461,8 @@ def report_map(work, fitter, figures):
                          fmt(*st.t_w, 3), fmt(*st.t_aval, 3)])
             csv_rows.append([model, name, st.n, st.no_slide, num(st.theta[0]), num(st.theta[1]),
                              num(st.moving14)] +
-                            sum(([num((st.tau_fixed[k] or {}).get("tau")),
-                                  num((st.tau_fixed[k] or {}).get("stderr"))]
-                                 for k in ("14", "below", "after")), []) +
-                            sum(([num((st.tau_pooled[k] or {}).get("tau")),
-                                  num((st.tau_pooled[k] or {}).get("stderr"))]
-                                 for k in ("14", "below", "after")), []) +
+                            tau_cells(st.tau_fixed, ("14", "below", "after")) +
+                            tau_cells(st.tau_pooled, ("14", "below", "after")) +
                             [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
                              f"{st.wall:.1f}"])
     write_table(RESULTS / "map.md", header, rows)
@@ -476,12 +491,8 @@ def report_steps(work, fitter, figures):
                          fmt_fit(st.tau_fixed["after"]), fmt(*st.t_w, 3), fmt(*st.t_aval, 3),
                          f"{held} of {total}", f"{st.wall / st.n:.0f}"])
             csv_rows.append([model, name, st.n, st.no_slide, num(st.theta[0]), num(st.theta[1])] +
-                            sum(([num((st.tau_pooled[k] or {}).get("tau")),
-                                  num((st.tau_pooled[k] or {}).get("stderr"))]
-                                 for k in ("below", "after")), []) +
-                            sum(([num((st.tau_fixed[k] or {}).get("tau")),
-                                  num((st.tau_fixed[k] or {}).get("stderr"))]
-                                 for k in ("below", "after")), []) +
+                            tau_cells(st.tau_pooled, ("below", "after")) +
+                            tau_cells(st.tau_fixed, ("below", "after")) +
                             [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
                              held, total, f"{st.wall / st.n:.1f}"])
     write_table(RESULTS / "steps.md", header, rows)
@@ -536,13 +547,13 @@ def systematic(fitter, st, bw):
 def report_paper(work, fitter, figures):
     header = ["case", "preparation", "integrator", "members", "Theta_aval [deg]",
               "tau at 14 deg", "tau just below onset", "tau after onset",
-              "tau after onset, s_min by KS", "tau after onset: range over analysis choices",
-              "t_W [s]", "t_aval [s]", "t_aval >= t_W"]
+              "after onset: fit quality", "tau after onset, s_min by KS",
+              "tau after onset: range over analysis choices", "t_W [s]", "t_aval [s]", "t_aval >= t_W"]
     rows, csv_rows, sys_rows = [], [], []
     for model in MODELS:
         bw = float(MODELS[model]["observe.bin_width"])
         p = PAPER_ROWS[model]
-        rows.append([model, "**paper**", "Verlet dt 1e-7", "1", p[0], p[1], p[2], p[3], "-", "-", p[4], p[5], p[6]])
+        rows.append([model, "**paper**", "Verlet dt 1e-7", "1", p[0], p[1], p[2], p[3], "-", "-", "-", p[4], p[5], p[6]])
         for prep_name in PAPER_PREPS:
             for integ in PAPER_INTEGRATORS:
                 st = PointStats(work / "paper" / model / prep_name / integ, fitter, bw)
@@ -554,7 +565,7 @@ def report_paper(work, fitter, figures):
                 setting = "Verlet dt 2e-6" if integ == "verlet" else "ARKODE DP45 rtol 1e-6"
 
                 rows.append([model, label, setting, st.n, st.theta_text(), fmt_tau(st, "14"),
-                             fmt_tau(st, "below"), fmt_tau(st, "after"),
+                             fmt_tau(st, "below"), fmt_tau(st, "after"), fit_quality(st.tau_fixed["after"]),
                              fmt_fit(st.tau_pooled["after"]), "-" if lo is None else f"{lo:.2f} ... {hi:.2f}",
                              fmt(*st.t_w, 3), fmt(*st.t_aval, 3), f"{held} of {total}"])
                 csv_rows.append([model, prep_name, integ, st.n, st.no_slide, num(st.theta[0]),
@@ -597,9 +608,10 @@ def report_paper(work, fitter, figures):
 
 def report_full(work, fitter, figures):
     header = ["model", "preparation", "integrator", "members", "Theta_aval [deg]", "moving at 14 deg",
-              "tau at 14 deg", "tau just below onset", "tau after onset", "t_W [s]", "t_aval [s]",
-              "t_aval >= t_W", "wall s per member"]
-    rows, csv_rows = [], []
+              "tau at 14 deg", "tau just below onset", "below onset: fit quality", "tau after onset",
+              "after onset: fit quality", "tau after onset: range over analysis choices", "t_W [s]",
+              "t_aval [s]", "t_aval >= t_W", "wall s per member"]
+    rows, csv_rows, sys_rows = [], [], []
     for model in FULL_MODELS:
         bw = float(MODELS[model]["observe.bin_width"])
         for name, (prep_name, s, _) in FULL_SETTINGS.items():
@@ -607,15 +619,17 @@ def report_full(work, fitter, figures):
             if st.n == 0:
                 continue
             held, total = st.order_held
+            lo, hi, choices = systematic(fitter, st, bw)
+            for choice, tau in choices:
+                sys_rows.append([model, prep_name, s["integrator.dt"], choice, num(tau)])
             rows.append([model, prep_name, f"Verlet dt {s['integrator.dt']}", st.n, st.theta_text(),
                          "-" if st.moving14 is None else f"{100 * st.moving14:.0f} %",
-                         fmt_tau(st, "14"), fmt_tau(st, "below"), fmt_tau(st, "after"),
-                         fmt(*st.t_w, 3), fmt(*st.t_aval, 3), f"{held} of {total}", f"{st.wall / st.n:.0f}"])
+                         fmt_tau(st, "14"), fmt_tau(st, "below"), fit_quality(st.tau_fixed["below"]),
+                         fmt_tau(st, "after"), fit_quality(st.tau_fixed["after"]),
+                         "-" if lo is None else f"{lo:.2f} ... {hi:.2f}", fmt(*st.t_w, 3), fmt(*st.t_aval, 3), f"{held} of {total}", f"{st.wall / st.n:.0f}"])
             csv_rows.append([model, prep_name, s["integrator.dt"], st.n, st.no_slide, num(st.theta[0]),
                              num(st.theta[1]), num(st.moving14)] +
-                            sum(([num((st.tau_fixed[k] or {}).get("tau")),
-                                  num((st.tau_fixed[k] or {}).get("stderr"))]
-                                 for k in ("14", "below", "after")), []) +
+                            tau_cells(st.tau_fixed, ("14", "below", "after")) +
                             [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
                              held, total, f"{st.wall / st.n:.1f}"])
     for model in FULL_MODELS:  # the analysis figures of seed 1 at the study's step
@@ -624,6 +638,7 @@ def report_full(work, fitter, figures):
             target = RESULTS / "figures" / f"full_{model}"
             target.mkdir(parents=True, exist_ok=True)
             subprocess.call([fitter.exe, "plot", str(member), "--out", str(target)], stdout=subprocess.DEVNULL)
+    write_csv(RESULTS / "full_tau_choices.csv", ["model", "preparation", "dt", "choice", "tau_after"], sys_rows)
     write_table(RESULTS / "full.md", header, rows)
     write_csv(RESULTS / "full.csv",
               ["model", "preparation", "dt", "members", "no_slide", "theta_mean", "theta_sd", "moving14",
