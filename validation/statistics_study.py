@@ -443,28 +443,33 @@ def num(v, digits=6):
     return "" if v is None else f"{v:.{digits}g}"
 
 
+def finished_points(work, study, models, names, fitter):
+    """(model, name, stats) of every point of a study grid that has completed members."""
+    for model in models:
+        bw = float(MODELS[model]["observe.bin_width"])
+        for name in names:
+            st = PointStats(work / study / model / name, fitter, bw)
+            if st.n:
+                yield model, name, st
+
+
 def report_map(work, fitter, figures):
     header = ["model", "preparation", "members", "Theta_aval [deg]", "moving at 14 deg",
               "tau 14 deg", "tau below onset", "tau after onset", "tau after onset, s_min by KS",
               "t_W [s]", "t_aval [s]"]
     rows, csv_rows = [], []
-    for model in MAP_MODELS:
-        bw = float(MODELS[model]["observe.bin_width"])
-        for name in MAP_POINTS:
-            st = PointStats(work / "map" / model / name, fitter, bw)
-            if st.n == 0:
-                continue
-            rows.append([model, name, st.n, st.theta_text(),
-                         "-" if st.moving14 is None else f"{100 * st.moving14:.0f} %",
-                         fmt_tau(st, "14"), fmt_tau(st, "below"),
-                         fmt_tau(st, "after"), fmt_fit(st.tau_pooled["after"]),
-                         fmt(*st.t_w, 3), fmt(*st.t_aval, 3)])
-            csv_rows.append([model, name, st.n, st.no_slide, num(st.theta[0]), num(st.theta[1]),
-                             num(st.moving14)] +
-                            tau_cells(st.tau_fixed, ("14", "below", "after")) +
-                            tau_cells(st.tau_pooled, ("14", "below", "after")) +
-                            [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
-                             f"{st.wall:.1f}"])
+    for model, name, st in finished_points(work, "map", MAP_MODELS, MAP_POINTS, fitter):
+        rows.append([model, name, st.n, st.theta_text(),
+                     "-" if st.moving14 is None else f"{100 * st.moving14:.0f} %",
+                     fmt_tau(st, "14"), fmt_tau(st, "below"),
+                     fmt_tau(st, "after"), fmt_fit(st.tau_pooled["after"]),
+                     fmt(*st.t_w, 3), fmt(*st.t_aval, 3)])
+        csv_rows.append([model, name, st.n, st.no_slide, num(st.theta[0]), num(st.theta[1]),
+                         num(st.moving14)] +
+                        tau_cells(st.tau_fixed, ("14", "below", "after")) +
+                        tau_cells(st.tau_pooled, ("14", "below", "after")) +
+                        [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
+                         f"{st.wall:.1f}"])
     write_table(RESULTS / "map.md", header, rows)
     write_csv(RESULTS / "map.csv",
               ["model", "preparation", "members", "no_slide", "theta_mean", "theta_sd", "moving14",
@@ -479,22 +484,17 @@ def report_steps(work, fitter, figures):
               "tau below onset: s_min by KS", "s_min = bin width", "tau after onset: s_min by KS",
               "s_min = bin width", "t_W [s]", "t_aval [s]", "t_aval >= t_W", "wall s per member"]
     rows, csv_rows = [], []
-    for model in STEP_MODELS:
-        bw = float(MODELS[model]["observe.bin_width"])
-        for name in STEP_SETTINGS:
-            st = PointStats(work / "steps" / model / name, fitter, bw)
-            if st.n == 0:
-                continue
-            held, total = st.order_held
-            rows.append([model, name, st.n, st.theta_text(), fmt_fit(st.tau_pooled["below"]),
-                         fmt_fit(st.tau_fixed["below"]), fmt_fit(st.tau_pooled["after"]),
-                         fmt_fit(st.tau_fixed["after"]), fmt(*st.t_w, 3), fmt(*st.t_aval, 3),
-                         f"{held} of {total}", f"{st.wall / st.n:.0f}"])
-            csv_rows.append([model, name, st.n, st.no_slide, num(st.theta[0]), num(st.theta[1])] +
-                            tau_cells(st.tau_pooled, ("below", "after")) +
-                            tau_cells(st.tau_fixed, ("below", "after")) +
-                            [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
-                             held, total, f"{st.wall / st.n:.1f}"])
+    for model, name, st in finished_points(work, "steps", STEP_MODELS, STEP_SETTINGS, fitter):
+        held, total = st.order_held
+        rows.append([model, name, st.n, st.theta_text(), fmt_fit(st.tau_pooled["below"]),
+                     fmt_fit(st.tau_fixed["below"]), fmt_fit(st.tau_pooled["after"]),
+                     fmt_fit(st.tau_fixed["after"]), fmt(*st.t_w, 3), fmt(*st.t_aval, 3),
+                     f"{held} of {total}", f"{st.wall / st.n:.0f}"])
+        csv_rows.append([model, name, st.n, st.no_slide, num(st.theta[0]), num(st.theta[1])] +
+                        tau_cells(st.tau_pooled, ("below", "after")) +
+                        tau_cells(st.tau_fixed, ("below", "after")) +
+                        [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
+                         held, total, f"{st.wall / st.n:.1f}"])
     write_table(RESULTS / "steps.md", header, rows)
     write_csv(RESULTS / "steps.csv",
               ["model", "setting", "members", "no_slide", "theta_mean", "theta_sd", "tau_below",
