@@ -226,7 +226,7 @@ def read_csv(path):
 
 
 class Member:
-    """One member run: its summary and its displacement samples."""
+    """One member run: its summary and the surface-grain displacements at tilt ends and onsets."""
 
     def __init__(self, directory):
         self.dir = Path(directory)
@@ -238,17 +238,7 @@ class Member:
         onset_tilt = [t for t in tilts if t.get("onset")]
         self.t_w = onset_tilt[0].get("t_W_s") if onset_tilt else None
         self.tilts = [t["tilt_deg"] for t in tilts]
-        self._samples = None
         self._events = None
-
-    def samples(self):
-        """{tilt: {time: [s, ...]}} from displacements.csv."""
-        if self._samples is None:
-            self._samples = {}
-            for row in read_csv(self.dir / "displacements.csv"):
-                tilt, t = float(row["tilt_deg"]), float(row["time_s"])
-                self._samples.setdefault(tilt, {}).setdefault(t, []).append(float(row["s_m"]))
-        return self._samples
 
     def events(self):
         """{(tilt, tag): [s, ...]} from displacement_events.csv (tags: end, onset)."""
@@ -376,11 +366,9 @@ def pooled(groups):
 class PointStats:
     """Everything a table row needs about one ensemble (one study point)."""
 
-    def __init__(self, directory, fitter, bin_width, tilt_max=40.0):
+    def __init__(self, directory, fitter, bin_width):
         self.members = members(directory)
         self.n = len(self.members)
-        self.planned = len(list((Path(directory) / "members").glob("*/seed-*.log"))) if (
-            Path(directory) / "members").is_dir() else 0
         thetas = [m.theta for m in self.members]
         self.slid = [t for t in thetas if t is not None]
         self.no_slide = sum(1 for t in thetas if t is None)

@@ -133,6 +133,15 @@ TiltProtocol::~TiltProtocol() = default;
 
 void TiltProtocol::restartIntegrator() { integrator_ = makeIntegrator(integratorParams_); }
 
+bool TiltProtocol::checkpointInStage(ProtocolState& ps, ProtocolSink& sink, bool stop) {
+  ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
+  sink.onCheckpoint(ps, stop ? ProtocolSink::CheckpointReason::Interrupt
+                             : ProtocolSink::CheckpointReason::Interval);
+  if (stop) return false;
+  restartIntegrator();
+  return true;
+}
+
 std::uint64_t TiltProtocol::tiltCount() const {
   return std::uint64_t(std::floor((protocol_.tiltMaxDeg - protocol_.tiltStartDeg) / protocol_.tiltStepDeg + 1e-9));
 }
@@ -198,11 +207,7 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
     const bool position = every > 0 && ps.chunks % every == 0 && state.time < protocol_.settleTime;
     if (stop || position) {
       result.wallSeconds = wallBase + seconds(start);
-      ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
-      sink.onCheckpoint(ps, stop ? ProtocolSink::CheckpointReason::Interrupt
-                                 : ProtocolSink::CheckpointReason::Interval);
-      if (stop) return false;
-      restartIntegrator();
+      if (!checkpointInStage(ps, sink, stop)) return false;
     }
   }
   if (protocol_.settleTime == 0) result.arrested = true;
@@ -343,11 +348,7 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
       tp.displacement = displacement.progress();
       tp.roughness = roughness.progress();
       result.wallSeconds = wallBase + seconds(start);
-      ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
-      sink.onCheckpoint(ps, stop ? ProtocolSink::CheckpointReason::Interrupt
-                                 : ProtocolSink::CheckpointReason::Interval);
-      if (stop) return false;
-      restartIntegrator();
+      if (!checkpointInStage(ps, sink, stop)) return false;
     }
   }
   deliver();

@@ -239,6 +239,9 @@ class TiltProtocol {
   bool settle(ProtocolState& ps, ProtocolSink& sink);
   bool runTilt(ProtocolState& ps, ProtocolSink& sink);
   void restartIntegrator();
+  /// Writes a checkpoint inside a stage (ps.result's wall time brought up to date first);
+  /// returns false when `stop` (the sink asked to stop), else restarts the integrator there.
+  bool checkpointInStage(ProtocolState& ps, ProtocolSink& sink, bool stop);
   std::uint64_t tiltCount() const;
   void checkEnergy(double t, const double* y, double budget) const;
 
