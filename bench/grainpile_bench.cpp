@@ -18,6 +18,12 @@
  *   overhead_us           ARKODE per step beyond its force evaluations:
  *                         us_per_step - rhs_per_step x force_us
  *   overhead_in_forces    overhead_us / force_us
+ *   inside_force_us       wall time of one force evaluation as ARKODE calls it (its
+ *                         accelerations, timed around each call: the cache as the stages
+ *                         leave it)
+ *   outside_us            wall time per step outside the force evaluations (everything
+ *                         ARKODE does, the velocity copy of the first-order right-hand side
+ *                         included); outside_in_forces = outside_us / inside_force_us
  *   wall_s_per_sim_s      Protocol: wall seconds per simulated second of a tilt (as the
  *                         protocol times itself), cpu_s_per_sim_s the same in CPU time
  * Rates (particle_steps_per_s, ns_per_pair) use Google Benchmark's CPU time; us_per_step,
@@ -29,6 +35,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <ctime>
 #include <cmath>
 #include <limits>
@@ -56,6 +63,32 @@ const char* kTables[] = {"BOGACKI_SHAMPINE_4_2_3", "DORMAND_PRINCE_7_4_5", "VERN
 
 ModelType modelArg(const benchmark::State& st, int k) { return st.range(k) == 0 ? ModelType::A : ModelType::B; }
 PileSize sizeArg(const benchmark::State& st, int k) { return st.range(k) == 0 ? PileSize::Paper : PileSize::Wide; }
+
+double wallNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// Dynamics that times each force evaluation of the one it wraps (wall clock, about 20 ns
+/// per reading).
+class TimedDynamics final : public integrate::Dynamics {
+ public:
+  explicit TimedDynamics(const integrate::Dynamics& inner) : inner_(inner) {}
+  std::size_t grainCount() const override { return inner_.grainCount(); }
+  std::size_t auxCount() const override { return inner_.auxCount(); }
+  void accelerations(double t, const double* y, double* acc) const override {
+    const double t0 = wallNow();
+    inner_.accelerations(t, y, acc);
+    seconds += wallNow() - t0;
+    ++calls;
+  }
+  void auxRates(double t, const double* y, double* auxDot) const override { inner_.auxRates(t, y, auxDot); }
+  bool velocityDependent() const override { return inner_.velocityDependent(); }
+  mutable double seconds = 0.0;
+  mutable std::size_t calls = 0;
+
+ private:
+  const integrate::Dynamics& inner_;
+};
 
 /// Wall time of one Dynamics::rhs at state s: minimum over 5 batches of `batch` calls [s].
 double timeRhs(const integrate::Dynamics& dyn, const State& s, int batch) {
@@ -145,13 +178,22 @@ void BM_ArkodeStep(benchmark::State& st) {
   const int batch = sys->grainCount() > 5000 ? 5 : 20;
   const double force = timeRhs(dyn, s, batch);
   std::size_t steps = 0, rhs = 0;
-  double cpu = 0.0;
+  double cpu = 0.0, wall = 0.0;
+  const TimedDynamics timed(dyn);
   for (auto _ : st) {
-    const double t0 = cpuNow();
-    const auto r = ark.advance(dyn, s, s.time + chunk, nullptr, nullptr);
+    const double t0 = cpuNow(), w0 = wallNow();
+    const auto r = ark.advance(timed, s, s.time + chunk, nullptr, nullptr);
+    wall += wallNow() - w0;
     cpu += cpuNow() - t0;
     steps += r.work.steps;
     rhs += r.work.rhsEvaluations;
+  }
+  if (steps > 0 && timed.calls > 0) {
+    const double inside = timed.seconds / double(timed.calls);
+    const double outside = (wall - timed.seconds) / double(steps);
+    st.counters["inside_force_us"] = 1e6 * inside;
+    st.counters["outside_us"] = 1e6 * outside;
+    st.counters["outside_in_forces"] = outside / inside;
   }
   const double perStep = steps > 0 ? cpu / double(steps) : 0.0;
   const double rhsPerStep = steps > 0 ? double(rhs) / double(steps) : 0.0;

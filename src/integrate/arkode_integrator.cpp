@@ -157,6 +157,8 @@ struct ArkodeIntegrator::Impl {
   std::size_t rootCount = 0;  ///< root functions ARKODE was given
   std::vector<int> rootDirections, rootsFound;
   std::vector<double> evolveStart;  ///< state before an Evolve call, restored on failure
+  double relativeTolerance = 0.0;
+  std::vector<double> absoluteTolerances;  ///< per component, for errorWeights()
 
   IntegratorStats totals;
 
@@ -215,16 +217,22 @@ struct ArkodeIntegrator::Impl {
       }
     }
 
-    VectorPtr atol(N_VNew_Serial(length, context));
-    if (!atol) throw IntegrationError("N_VNew_Serial failed", t);
-    if (params.projectVectorOps) detail::installVectorOps(atol.get());
-    double* w = N_VGetArrayPointer(atol.get());
     const std::size_t p = 2 * grainCount;
-    std::fill(w, w + p, params.absoluteTolerancePosition);
-    std::fill(w + p, w + 2 * p, params.absoluteToleranceVelocity);
-    std::fill(w + 2 * p, w + state.size(), params.absoluteToleranceAux);
-    check(ERKStepSVtolerances(memory, params.relativeTolerance, atol.get()),
-          "ERKStepSVtolerances", t);
+    absoluteTolerances.assign(state.size(), params.absoluteToleranceAux);
+    std::fill_n(absoluteTolerances.begin(), p, params.absoluteTolerancePosition);
+    std::fill_n(absoluteTolerances.begin() + p, p, params.absoluteToleranceVelocity);
+    relativeTolerance = params.relativeTolerance;
+    if (params.projectVectorOps) {
+      // The same weights as ERKStepSVtolerances would give, in one pass (vector_ops.hpp).
+      check(ERKStepWFtolerances(memory, &Impl::errorWeights), "ERKStepWFtolerances", t);
+    } else {
+      VectorPtr atol(N_VNew_Serial(length, context));
+      if (!atol) throw IntegrationError("N_VNew_Serial failed", t);
+      std::copy(absoluteTolerances.begin(), absoluteTolerances.end(),
+                N_VGetArrayPointer(atol.get()));
+      check(ERKStepSVtolerances(memory, params.relativeTolerance, atol.get()),
+            "ERKStepSVtolerances", t);
+    }
 
     check(ERKStepSetMaxNumSteps(memory, params.maxStepsPerCall), "ERKStepSetMaxNumSteps", t);
     check(ERKStepSetMaxStep(memory, params.maxStep), "ERKStepSetMaxStep", t);
@@ -286,6 +294,13 @@ struct ArkodeIntegrator::Impl {
   }
 
   // C callbacks: no exception leaves them.
+  static int errorWeights(N_Vector y, N_Vector w, void* userData) {
+    const auto* self = static_cast<const Impl*>(userData);
+    return detail::errorWeights(self->relativeTolerance, y, self->absoluteTolerances.data(), w)
+               ? 0
+               : -1;
+  }
+
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* userData) {
     auto* self = static_cast<Impl*>(userData);
     try {

@@ -108,22 +108,53 @@ GRAINPILE_CLONES double maxAbs(const double* x, Index n) {
 }
 
 /**
- * sum_i (x_i w_i)^2 [over id_i > 0 when masked], summed in index order as the stock serial
- * vector does, so that the norms, and through them every step-size decision, come out
- * bitwise the same. (A sum in partial sums would run several times faster, but its
- * different rounding flips accept/reject and step-size decisions of the controller now and
- * then, after which the trajectories differ at the level of the tolerance.)
+ * sum_i (x_i w_i)^2 [over id_i > 0 when masked] in kLanes partial sums: element i goes to
+ * sum i mod kLanes, and the partial sums are added pairwise at the end. The order is fixed
+ * here, not by the compiler, so every instruction-set version gives the same bits. It
+ * differs from the stock serial vector's index-order sum in the last bits (relative
+ * difference about 1e-16 sqrt(n), tested); the index-order sum is one chain of dependent
+ * additions, about 1 us per 1000 elements, twice per ERKStep step.
  */
+constexpr Index kLanes = 16;
+
 template <bool Masked>
 [[gnu::always_inline]] inline double weightedSquares(const double* x, const double* w,
                                                      const double* id, Index n) {
-  double total = 0.0;
-  for (Index i = 0; i < n; ++i) {
-    const double p = x[i] * w[i];
-    if constexpr (Masked) total += id[i] > 0.0 ? p * p : 0.0;  // + 0.0 leaves a sum >= 0 as is
-    else total += p * p;
+  double part[kLanes] = {};
+  const Index whole = n - n % kLanes;
+  for (Index i = 0; i < whole; i += kLanes) {
+#pragma omp simd
+    for (Index l = 0; l < kLanes; ++l) {
+      const double p = x[i + l] * w[i + l];
+      if constexpr (Masked) part[l] += id[i + l] > 0.0 ? p * p : 0.0;
+      else part[l] += p * p;
+    }
   }
-  return total;
+  for (Index l = 0; whole + l < n; ++l) {
+    const double p = x[whole + l] * w[whole + l];
+    if constexpr (Masked) part[l] += id[whole + l] > 0.0 ? p * p : 0.0;
+    else part[l] += p * p;
+  }
+  for (Index width = kLanes / 2; width > 0; width /= 2) {
+    for (Index l = 0; l < width; ++l) part[l] += part[l + width];
+  }
+  return part[0];
+}
+
+/**
+ * w = 1 / (rtol |y| + atol) with the stock operations' rounding (N_VAbs, N_VLinearSum,
+ * N_VInv) in one pass. @return false if some rtol |y_i| + atol_i <= 0 (or is NaN)
+ */
+GRAINPILE_CLONES bool errorWeights(double rtol, const double* y, const double* atol, double* w,
+                                   Index n) {
+  int bad = 0;
+#pragma omp simd reduction(| : bad)
+  for (Index i = 0; i < n; ++i) {
+    const double t = rtol * std::fabs(y[i]) + atol[i];
+    bad |= !(t > 0.0);
+    w[i] = 1.0 / t;
+  }
+  return bad == 0;
 }
 
 GRAINPILE_CLONES double squares(const double* x, const double* w, Index n) {
@@ -205,6 +236,7 @@ template <int N>
 GRAINPILE_CLONES void combination(int nvec, const double* c, const double* const* x, double* z,
                                   Index n, Start start) {
   switch (nvec) {
+    case 2: return combinationOf<2>(c, x, z, n, start);
     case 3: return combinationOf<3>(c, x, z, n, start);
     case 4: return combinationOf<4>(c, x, z, n, start);
     case 5: return combinationOf<5>(c, x, z, n, start);
@@ -287,11 +319,21 @@ int linearCombination(int nvec, double* c, N_Vector* X, N_Vector z) {
   }
   constexpr int kMax = 32;
   if (nvec > kMax) return N_VLinearCombination_Serial(nvec, c, X, z);
+  // Terms after the first with a zero coefficient are dropped (ERKStep passes the zeros of
+  // its tables, 4 of 50 vector reads per Dormand-Prince step): adding 0 x_k leaves every
+  // finite sum as it is, up to the sign of a zero.
   const double* x[kMax];
-  for (int i = 0; i < nvec; ++i) x[i] = data(X[i]);
+  double cs[kMax];
+  int m = 0;
+  for (int i = 0; i < nvec; ++i) {
+    if (i > 0 && c[i] == 0.0) continue;
+    x[m] = data(X[i]);
+    cs[m++] = c[i];
+  }
   const k::Start start = X[0] != z ? k::Start::Product : c[0] == 1.0 ? k::Start::Keep
                                                                       : k::Start::ScaleZ;
-  k::combination(nvec, c, x, data(z), length(z), start);
+  if (m == 1 && start == k::Start::Keep) return 0;
+  k::combination(m, cs, x, data(z), length(z), start);
   return 0;
 }
 
@@ -339,6 +381,10 @@ int wrmsNormVectorArray(int nvec, N_Vector* X, N_Vector* W, double* norms) {
 }
 
 }  // namespace
+
+bool errorWeights(double rtol, N_Vector y, const double* atol, N_Vector w) {
+  return k::errorWeights(rtol, data(y), atol, data(w), length(y));
+}
 
 void installVectorOps(N_Vector v) {
   N_VEnableFusedOps_Serial(v, SUNTRUE);  // stock fused operations for those not replaced

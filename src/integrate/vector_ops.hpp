@@ -10,10 +10,16 @@
  * N_VAbs and N_VInv (error weights) and 2 N_VWrmsNorm; the others are supplied for
  * completeness where they run per element.
  *
- * Results: every operation gives bitwise what the stock serial one gives (the same special
- * cases, the same operation order per element, reductions summed in index order), so the
- * choice changes the speed only. The sums of the weighted norms stay sequential for that
- * reason: they cost about 1 us per 1000 elements.
+ * Results: every element-wise operation gives bitwise what the stock serial one gives (the
+ * same special cases, the same operation order per element; N_VLinearCombination drops
+ * terms with a zero coefficient, which changes at most the sign of a zero). The weighted
+ * norms are summed in 16 fixed partial sums instead of in index order: about 10 times
+ * faster, and equal to the stock norms to a few ulps. Step-size decisions that sit on a
+ * knife edge can therefore differ from a stock run, after which trajectories differ at
+ * the level of the tolerance; runs with the same operations are reproducible bitwise.
+ *
+ * errorWeights() computes ARKODE's error weights in one pass (ERKStepWFtolerances) instead
+ * of the four operations ARKODE's own weight function spends.
  */
 #include <sundials/sundials_nvector.h>
 
@@ -22,5 +28,10 @@ namespace grainpile::integrate::detail {
 /// Replaces the per-element operations of the serial vector v by the project's.
 /// @pre v is an N_Vector of the serial implementation (SUNDIALS_NVEC_SERIAL)
 void installVectorOps(N_Vector v);
+
+/// w_i = 1 / (rtol |y_i| + atol_i), rounded as the stock N_VAbs, N_VLinearSum and N_VInv
+/// round it. @return false if some rtol |y_i| + atol_i is not > 0 (w is then unusable)
+/// @pre y and w serial, of length n = atol.size()
+bool errorWeights(double rtol, N_Vector y, const double* atol, N_Vector w);
 
 }  // namespace grainpile::integrate::detail
