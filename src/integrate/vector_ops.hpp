@@ -6,9 +6,12 @@
  * several force evaluations per ERKStep step. installVectorOps() points the operations table
  * of a serial N_Vector (and so of every clone ARKODE makes of it) at the functions below,
  * fused operations included. What ERKStep 6.4 calls per step, counted on the bench pile
- * with DORMAND_PRINCE_7_4_5: about 9 N_VLinearCombination, 5 N_VScale, 1 N_VLinearSum,
- * N_VAbs and N_VInv (error weights) and 2 N_VWrmsNorm; the others are supplied for
- * completeness where they run per element.
+ * with DORMAND_PRINCE_7_4_5: 8 N_VLinearCombination (6 stages, solution, embedding), 5
+ * N_VScale (copies: the step, the first-same-as-last stage, the Hermite interpolant), 1
+ * N_VLinearSum and 2 N_VWrmsNorm (error test, and arkEvolve's "too much accuracy" check);
+ * the others are supplied for completeness where they run per element. The stage
+ * combinations run at about 150-175 GB/s (the L2 cache: 4784-double vectors no longer fit
+ * in L1), about 11 us per step on the bench pile.
  *
  * Results: every element-wise operation gives bitwise what the stock serial one gives (the
  * same special cases, the same operation order per element; N_VLinearCombination drops
