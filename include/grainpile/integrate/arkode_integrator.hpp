@@ -61,8 +61,10 @@ struct ArkodeParams {
   double fixedStep = 0.0;
   /// Vector operations (linear sums and combinations, weights, norms) compiled with the
   /// project's flags (true) or SUNDIALS' own serial ones (false; Debian builds them without
-  /// optimisation, several force evaluations' worth per step). Both give bitwise the same
-  /// results: only the speed differs.
+  /// optimisation, several force evaluations' worth per step; also ARKODE's own error
+  /// weights instead of the one-pass ones). Element-wise operations round the same; the
+  /// project's norms differ from the stock ones in the last bits (partial sums), so
+  /// adaptive runs agree with stock ones to the tolerance, fixed-step runs bitwise.
   bool projectVectorOps = true;
 };
 
