@@ -137,14 +137,24 @@ CLOSEST_PREP = "spread0.07"
 FULL = {**COMMON, "pile.layers": "[300,298,300,298]", "protocol.t_max": "1.0",
         "protocol.post_onset_time": "0.1", "prepare.settle_time": "0.5"}
 # (preparation, integrator settings, seeds): the closest preparation of the study pile at
-# the study's step and at the paper's, then smaller size spreads (the full pile, with its
-# 1 s tilts, slid at a lower angle than the study pile).
+# the study's step, at the paper's and with ARKODE, then smaller size spreads (the full
+# pile, with its 1 s tilts, slid at a lower angle than the study pile).
 FULL_SETTINGS = {"verlet_dt2e-6": (CLOSEST_PREP, {"integrator.dt": "2e-6"}, 4),
                  "verlet_dt1e-7": (CLOSEST_PREP, {"integrator.dt": "1e-7"}, 2),
+                 "arkode_rtol1e-6": (CLOSEST_PREP, {"integrator.method": "arkode",
+                                                    "integrator.rtol": "1e-6"}, 4),
                  "spread0.05_verlet_dt2e-6": ("spread0.05", {"integrator.dt": "2e-6"}, 4),
                  "spread0.04_verlet_dt2e-6": ("spread0.04", {"integrator.dt": "2e-6"}, 4),
                  "spread0.03_verlet_dt2e-6": ("spread0.03", {"integrator.dt": "2e-6"}, 4)}
-FULL_MODELS = ["A_eta0.95", "B_e0.75"]
+FULL_MODELS = ["A_eta0.95", "B_e0.75", "A_eta0.5"]
+# The paper's third case only with the closest full-size preparation, at the study's step.
+FULL_ONLY = {"A_eta0.5": ("spread0.05_verlet_dt2e-6",)}
+
+
+def full_points():
+    """(model, setting name, (preparation, settings, seeds)) of the full-size study."""
+    return [(model, name, setting) for name, setting in FULL_SETTINGS.items() for model in FULL_MODELS
+            if name in FULL_ONLY.get(model, FULL_SETTINGS)]
 
 STUDIES = ["map", "steps", "paper", "full"]
 
@@ -169,10 +179,9 @@ def points(study):
                     out.append((f"paper/{model}/{prep_name}/{integ}",
                                 {**COMMON, **MODELS[model], **p, **s}, PAPER_SEEDS))
     elif study == "full":
-        for name, (prep_name, s, seeds) in FULL_SETTINGS.items():
-            for model in FULL_MODELS:
-                out.append((f"full/{model}/{name}",
-                            {**FULL, **MODELS[model], **MAP_POINTS[prep_name], **s}, seeds))
+        for model, name, (prep_name, s, seeds) in full_points():
+            out.append((f"full/{model}/{name}",
+                        {**FULL, **MODELS[model], **MAP_POINTS[prep_name], **s}, seeds))
     else:
         raise SystemExit(f"error: unknown study {study!r} (one of {', '.join(STUDIES)})")
     for _, settings, _ in out:  # ARKODE's steps follow rtol: grainpile refuses a dt with it
@@ -602,20 +611,24 @@ def report_full(work, fitter, figures):
     rows, csv_rows, sys_rows = [], [], []
     for model in FULL_MODELS:
         bw = float(MODELS[model]["observe.bin_width"])
-        for name, (prep_name, s, _) in FULL_SETTINGS.items():
+        for _, name, (prep_name, s, _) in [p for p in full_points() if p[0] == model]:
             st = PointStats(work / "full" / model / name, fitter, bw)
             if st.n == 0:
                 continue
             held, total = st.order_held
             lo, hi, choices = systematic(fitter, st, bw)
+            # The dt column: Verlet's step, or "rtol ..." for ARKODE.
+            step = s["integrator.dt"] if "integrator.dt" in s else f"rtol {s['integrator.rtol']}"
+            label = (f"Verlet dt {step}" if "integrator.dt" in s
+                     else f"ARKODE DP45 rtol {s['integrator.rtol']}")
             for choice, tau in choices:
-                sys_rows.append([model, prep_name, s["integrator.dt"], choice, num(tau)])
-            rows.append([model, prep_name, f"Verlet dt {s['integrator.dt']}", st.n, st.theta_text(),
+                sys_rows.append([model, prep_name, step, choice, num(tau)])
+            rows.append([model, prep_name, label, st.n, st.theta_text(),
                          "-" if st.moving14 is None else f"{100 * st.moving14:.0f} %",
                          fmt_tau(st, "14"), fmt_tau(st, "below"), fit_quality(st.tau_fixed["below"]),
                          fmt_tau(st, "after"), fit_quality(st.tau_fixed["after"]),
                          "-" if lo is None else f"{lo:.2f} ... {hi:.2f}", fmt(*st.t_w, 3), fmt(*st.t_aval, 3), f"{held} of {total}", f"{st.wall / st.n:.0f}"])
-            csv_rows.append([model, prep_name, s["integrator.dt"], st.n, st.no_slide, num(st.theta[0]),
+            csv_rows.append([model, prep_name, step, st.n, st.no_slide, num(st.theta[0]),
                              num(st.theta[1]), num(st.moving14)] +
                             tau_cells(st.tau_fixed, ("14", "below", "after")) +
                             [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
