@@ -1,6 +1,8 @@
 # Benchmarks (Google Benchmark). Built only when the package is found; not run by ctest.
 add_executable(grainpile_bench grainpile_bench.cpp)
-target_link_libraries(grainpile_bench PRIVATE grainpile benchmark::benchmark)
+target_link_libraries(grainpile_bench PRIVATE grainpile benchmark::benchmark SUNDIALS::nvecserial)
+# BM_LinearCombination times the project's N_Vector operations (src/integrate/vector_ops.hpp).
+target_include_directories(grainpile_bench PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_definitions(grainpile_bench PRIVATE
   GRAINPILE_BENCH_CACHE_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 

@@ -24,6 +24,10 @@
  *   outside_us            wall time per step outside the force evaluations (everything
  *                         ARKODE does, the velocity copy of the first-order right-hand side
  *                         included); outside_in_forces = outside_us / inside_force_us
+ *   GB_per_s              LinearCombination: bytes read and written per second by the
+ *                         project's N_VLinearCombination of `nvec` vectors of 4784 doubles
+ *                         (the 1196-grain state) into one of 20 vectors (an ARKODE-sized
+ *                         working set)
  *   wall_s_per_sim_s      Protocol: wall seconds per simulated second of a tilt (as the
  *                         protocol times itself), cpu_s_per_sim_s the same in CPU time
  * Rates (particle_steps_per_s, ns_per_pair) use Google Benchmark's CPU time; us_per_step,
@@ -42,7 +46,11 @@
 #include <string>
 #include <vector>
 
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+
 #include "bench_fixture.hpp"
+#include "integrate/vector_ops.hpp"
 #include "grainpile/integrate/arkode_integrator.hpp"
 #include "grainpile/protocol/tilt_protocol.hpp"
 
@@ -157,6 +165,33 @@ void BM_VerletStep(benchmark::State& st) {
   setPairCounters(st, *sys, s, kVerletStepsPerIteration);
   st.counters["us_per_step"] = steps > 0 ? 1e6 * cpu / double(steps) : 0.0;
   st.counters["rebuilds"] = double(sys->neighbourRebuilds());
+}
+
+// ---------------------------------------------------------------------------------------
+void BM_LinearCombination(benchmark::State& st) {
+  const int nvec = int(st.range(0));
+  constexpr sunindextype kLength = 4 * 1196;
+  constexpr int kVectors = 20;
+  SUNContext context = nullptr;
+  SUNContext_Create(nullptr, &context);
+  std::vector<N_Vector> v;
+  for (int k = 0; k < kVectors; ++k) {
+    v.push_back(N_VNew_Serial(kLength, context));
+    integrate::detail::installVectorOps(v.back());
+    N_VConst(1.0 + 0.01 * k, v.back());
+  }
+  std::vector<double> c(static_cast<std::size_t>(nvec));
+  for (int k = 0; k < nvec; ++k) c[std::size_t(k)] = 0.1 * (k + 1);
+  int target = nvec;
+  for (auto _ : st) {
+    N_VLinearCombination(nvec, c.data(), v.data(), v[std::size_t(target)]);
+    target = target + 1 < kVectors ? target + 1 : nvec;  // z is never one of the inputs
+    benchmark::ClobberMemory();
+  }
+  st.counters["GB_per_s"] = benchmark::Counter(double((nvec + 1) * kLength) * sizeof(double) * 1e-9,
+                                               benchmark::Counter::kIsIterationInvariantRate);
+  for (N_Vector x : v) N_VDestroy(x);
+  SUNContext_Free(&context);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -277,6 +312,11 @@ BENCHMARK(BM_VerletStep)
     ->ArgsProduct({{0, 1}, {0, 1}})
     ->ArgNames({"model", "pile"})
     ->Unit(benchmark::kMillisecond)
+    ->Apply([](benchmark::internal::Benchmark* b) { withStats(b); });
+BENCHMARK(BM_LinearCombination)
+    ->DenseRange(2, 8)
+    ->ArgNames({"nvec"})
+    ->Unit(benchmark::kMicrosecond)
     ->Apply([](benchmark::internal::Benchmark* b) { withStats(b); });
 BENCHMARK(BM_ArkodeStep)
     ->ArgsProduct({{0, 1, 2}, {0, 1}, {0, 1}, {1}})

@@ -9,9 +9,9 @@
  * with DORMAND_PRINCE_7_4_5: 8 N_VLinearCombination (6 stages, solution, embedding), 5
  * N_VScale (copies: the step, the first-same-as-last stage, the Hermite interpolant), 1
  * N_VLinearSum and 2 N_VWrmsNorm (error test, and arkEvolve's "too much accuracy" check);
- * the others are supplied for completeness where they run per element. The stage
- * combinations run at about 150-175 GB/s (the L2 cache: 4784-double vectors no longer fit
- * in L1), about 11 us per step on the bench pile.
+ * the others are supplied for completeness where they run per element. The combinations
+ * run at 129-162 GB/s (from L2: a 4784-double vector does not fit in L1; bench
+ * BM_LinearCombination), about 12 us per step on the bench pile.
  *
  * Results: every element-wise operation gives bitwise what the stock serial one gives (the
  * same special cases, the same operation order per element; N_VLinearCombination drops
