@@ -67,6 +67,15 @@ struct System::Workspace {
   /// 16-byte operation updates both.
   std::vector<double> force;
   std::vector<double> pairForce;  ///< per listed pair, interleaved: force on the first grain [N]
+  /// The sums onto the grains, as fixed-width index rows (so that their loops have fixed trip
+  /// counts, which the branch predictor follows): grain i sums the pair forces
+  /// pairForce[own[i * ownWidth + k]], k < ownWidth (its own row, first grain i), and
+  /// subtracts pairForce[incoming[i * incomingWidth + k]] (the pairs it is second in, in
+  /// increasing pair order). Rows are padded with the index of a zero entry past the pairs.
+  /// The padding changes no bit: subtracting +0 leaves any value as it is, and adding +0
+  /// leaves any sum started at +0 as it is (such a sum is never -0).
+  std::size_t ownWidth = 0, incomingWidth = 0;
+  std::vector<std::uint32_t> own, incoming, rowCount;
   /// Immobile-row base: candidate (grain, base grain) pairs sorted by grain, their forces.
   std::vector<std::uint32_t> baseGrain, baseIndex;
   std::vector<double> baseForce;  ///< per candidate pair, interleaved [N]
@@ -155,7 +164,28 @@ void System::refreshContactLists(const double* x, const double* h) const {
   const std::size_t n = grainCount();
   w.builtAt = neighbours_->rebuilds();
   w.force.resize(2 * n);
-  w.pairForce.resize(2 * neighbours_->pairCount());
+  {
+    const std::size_t pairs = neighbours_->pairCount();
+    const std::uint32_t* offsets = neighbours_->offsets();
+    const std::uint32_t* second = neighbours_->second();
+    const auto zero = std::uint32_t(pairs);
+    w.pairForce.assign(2 * (pairs + 1), 0.0);  // entry `pairs`: the zero the rows pad with
+    std::vector<std::uint32_t>& count = w.rowCount;
+    count.assign(n, 0);
+    for (std::size_t p = 0; p < pairs; ++p) ++count[second[p]];
+    w.ownWidth = 0;
+    for (std::size_t i = 0; i < n; ++i) w.ownWidth = std::max<std::size_t>(w.ownWidth, offsets[i + 1] - offsets[i]);
+    w.incomingWidth = n > 0 ? *std::max_element(count.begin(), count.end()) : 0;
+    w.own.assign(n * w.ownWidth, zero);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t p = offsets[i]; p < offsets[i + 1]; ++p) w.own[i * w.ownWidth + (p - offsets[i])] = p;
+    w.incoming.assign(n * w.incomingWidth, zero);
+    count.assign(n, 0);
+    for (std::size_t p = 0; p < pairs; ++p) {
+      const std::uint32_t j = second[p];
+      w.incoming[j * w.incomingWidth + count[j]++] = std::uint32_t(p);
+    }
+  }
   w.wallGrains.clear();
   w.baseGrain.clear();
   w.baseIndex.clear();
@@ -346,7 +376,6 @@ void System::accumulate(const Law& law, double t, const double* y) const {
   neighbours_->update(x, h, n);
   Workspace& w = *work_;
   if (w.builtAt != neighbours_->rebuilds()) refreshContactLists(neighbours_->refX(), neighbours_->refY());
-  std::fill(w.force.begin(), w.force.end(), 0.0);
   kernels::Vec2* const force = reinterpret_cast<kernels::Vec2*>(w.force.data());
 
   LoopData d{};
@@ -383,17 +412,20 @@ void System::accumulate(const Law& law, double t, const double* y) const {
     }
   }
   {
-    const std::uint32_t* offsets = neighbours_->offsets();
+    // Grain i: minus the forces of the pairs it is second in, in pair order, plus the sum
+    // over its own row. The same operations in the same order as accumulating
+    // force[second] -= f pair by pair and then force[i] += (row sum), so the same bits; but
+    // each grain's sums are independent, with no store to reload.
+    const std::size_t ownWidth = w.ownWidth, inWidth = w.incomingWidth;
+    const std::uint32_t* own = w.own.data();
+    const std::uint32_t* incoming = w.incoming.data();
     const kernels::Vec2* const pairForce = reinterpret_cast<const kernels::Vec2*>(w.pairForce.data());
     for (std::size_t i = 0; i < n; ++i) {
+      kernels::Vec2 in = {0.0, 0.0};
+      for (std::size_t k = 0; k < inWidth; ++k) in -= pairForce[incoming[i * inWidth + k]];
       kernels::Vec2 sum = {0.0, 0.0};
-      const std::uint32_t end = offsets[i + 1];
-      for (std::uint32_t p = offsets[i]; p < end; ++p) {
-        const kernels::Vec2 fp = pairForce[p];
-        sum += fp;
-        force[second[p]] -= fp;
-      }
-      force[i] += sum;
+      for (std::size_t k = 0; k < ownWidth; ++k) sum += pairForce[own[i * ownWidth + k]];
+      force[i] = in + sum;
     }
   }
 
