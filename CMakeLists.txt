@@ -64,6 +64,9 @@ target_compile_options(grainpile PRIVATE -fopenmp-simd -fno-math-errno -fno-trap
 target_link_libraries(grainpile
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial GSL::gsl)
+# numerics.threads = 2: a helper thread per System (src/model/helper_thread.hpp).
+find_package(Threads REQUIRED)
+target_link_libraries(grainpile PRIVATE Threads::Threads)
 # OpenMP threads for the pair loop of piles with >= 20000 listed pairs. Results do not
 # depend on the thread count. Off by default: on a 2-core machine shared with other jobs,
 # 2 threads made the 11996-grain force evaluation 7-18x slower (threads wait for a partner

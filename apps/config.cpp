@@ -297,6 +297,8 @@ void checkCombinations(const Reader& r, const RunConfig& c, const std::string& m
                           "integrator.table", "integrator.max_step"})
       if (r.userSet(k)) refuse(k, "applies to integrator.method = \"arkode\" only (integrator.method is \"verlet\", whose step is integrator.dt)");
   } else {
+    if (c.model.threads != 1)
+      refuse("numerics.threads", "applies to integrator.method = \"verlet\" only (ARKODE's steps run on one thread)");
     if (r.userSet("integrator.dt"))
       refuse("integrator.dt", "applies to integrator.method = \"verlet\" only (ARKODE's steps follow integrator.rtol, or integrator.fixed_step)");
     if (c.integrator.arkode.fixedStep > 0)
@@ -305,6 +307,8 @@ void checkCombinations(const Reader& r, const RunConfig& c, const std::string& m
   }
   if (disp == "net" && r.userSet("observe.path_resolution"))
     refuse("observe.path_resolution", "applies to observe.displacement = \"path\" only (it is \"net\")");
+  if (c.model.threads == 2 && c.initialState.empty() && !c.pile.orderAlongX)
+    refuse("numerics.threads", "= 2 needs pile.order = \"x\": numbered layer by layer, the two threads' grains interleave along every layer and the step runs 1.5-2 times slower than with one thread");
   if (base == "row" && r.userSet("base.amplitude"))
     refuse("base.amplitude", "applies to base.type = \"cosine\" only (it is \"row\")");
   if (c.model.type == ModelType::B && c.model.hertz.tsujiDamping && r.userSet("model.reference_speed"))
@@ -313,7 +317,7 @@ void checkCombinations(const Reader& r, const RunConfig& c, const std::string& m
     refuse("prepare.drag_rate", "acts during settling only, and prepare.settle_time = 0 turns settling off");
   if (!c.initialState.empty()) {
     for (const char* k : {"pile.layers", "pile.spacing_factor", "pile.displacement_amplitude", "pile.velocity_amplitude",
-                          "pile.vacancy_fraction", "pile.size_spread"})
+                          "pile.vacancy_fraction", "pile.size_spread", "pile.order"})
       if (r.userSet(k)) refuse(k, "has no effect with pile.initial_state (the grains come from the file)");
   } else if (!c.pile.layerCounts.empty()) {
     const int longest = *std::max_element(c.pile.layerCounts.begin(), c.pile.layerCounts.end());
@@ -367,6 +371,7 @@ RunConfig readAll(Reader& r) {
   c.model.settlingDragRate = r.number("prepare.drag_rate", 0.0, "1/s", "global viscous drag during settling only (e.g. 100 for disordered model A piles)");
   c.model.neighbourSkin = r.number("numerics.neighbour_skin", 0.2, "sigma", "neighbour-list skin");
   c.model.maxOverlapFraction = r.number("numerics.max_overlap", 0.2, "sigma", "a pair overlap beyond this stops the run as a blow-up");
+  c.model.threads = int(r.integer("numerics.threads", 1, "", "threads of a Verlet step, 1 or 2 (bitwise the same results; 2 keep the second core busy while a run steps)"));
 
   // Pile.
   c.pile.layerCounts = r.intList("pile.layers", {300, 298, 300, 298}, "grains per layer, from the bottom (the paper's 298/300/298/300 from the surface)");
@@ -376,6 +381,7 @@ RunConfig readAll(Reader& r) {
   c.pile.vacancyFraction = r.number("pile.vacancy_fraction", 0.0, "in [0, 0.5]", "fraction of grains removed at random");
   c.pile.sizeSpread = r.number("pile.size_spread", 0.0, "in [0, 0.2]", "radii uniform in r (1 +- spread)");
   c.pile.maxInitialOverlap = r.number("pile.max_initial_overlap", 0.01, "contact distance", "largest overlap allowed in the prepared state");
+  c.pile.orderAlongX = r.choice("pile.order", "layers", {"layers", "x"}, "grain numbering: layer by layer, or along x across the layers (what numerics.threads = 2 needs); the same pile, other last bits") == "x";
   c.initialState = r.text("pile.initial_state", "", "CSV of positions and velocities (as written in state_*.csv) instead of the lattice; relative paths from the working directory");
   c.pile.seed = c.seed;
 

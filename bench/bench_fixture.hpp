@@ -112,9 +112,23 @@ inline const SettledPile& settledPile(ModelType type, PileSize size) {
   return *slot;
 }
 
-/// A System for the settled pile at the settling tilt, drag off.
-inline std::unique_ptr<model::System> makeSystem(const SettledPile& sp) {
-  auto sys = std::make_unique<model::System>(sp.params, sp.pile);
+/// The same settled pile numbered along x (pile.order = "x", what numerics.threads = 2 needs).
+inline const SettledPile& settledPileAlongX(ModelType type, PileSize size) {
+  static std::map<std::pair<int, int>, std::unique_ptr<SettledPile>> cache;
+  auto& slot = cache[{int(type), int(size)}];
+  if (!slot) {
+    slot = std::make_unique<SettledPile>(settledPile(type, size));
+    model::orderAlongX(slot->pile);
+    slot->settled = slot->pile.initial;
+  }
+  return *slot;
+}
+
+/// A System for the settled pile at the settling tilt, drag off; threads: numerics.threads.
+inline std::unique_ptr<model::System> makeSystem(const SettledPile& sp, int threads = 1) {
+  ModelParams params = sp.params;
+  params.threads = threads;
+  auto sys = std::make_unique<model::System>(params, sp.pile);
   sys->setTilt(kSettleTiltDeg * M_PI / 180.0);
   sys->setDragRate(0.0);
   return sys;

@@ -147,23 +147,30 @@ void BM_Force(benchmark::State& st) {
 constexpr int kVerletStepsPerIteration = 100;
 
 void BM_VerletStep(benchmark::State& st) {
-  const auto& sp = bench::settledPile(modelArg(st, 0), sizeArg(st, 1));
-  auto sys = bench::makeSystem(sp);
+  const bool alongX = st.range(2) == 1;
+  const int threads = int(st.range(3));
+  const auto& sp = alongX ? bench::settledPileAlongX(modelArg(st, 0), sizeArg(st, 1))
+                          : bench::settledPile(modelArg(st, 0), sizeArg(st, 1));
+  auto sys = bench::makeSystem(sp, threads);
   integrate::SystemDynamics dyn(*sys);
   const double dt = 1e-7;
   integrate::VerletIntegrator verlet({dt});
   State s = sp.settled;
   verlet.advance(dyn, s, dt, nullptr, nullptr);
   std::size_t steps = 0;
-  double cpu = 0.0;
+  double cpu = 0.0, wall = 0.0;
   for (auto _ : st) {
     const double t0 = cpuNow();
+    const auto w0 = std::chrono::steady_clock::now();
     const auto r = verlet.advance(dyn, s, s.time + kVerletStepsPerIteration * dt, nullptr, nullptr);
     cpu += cpuNow() - t0;
+    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     steps += r.work.steps;
   }
   setPairCounters(st, *sys, s, kVerletStepsPerIteration);
-  st.counters["us_per_step"] = steps > 0 ? 1e6 * cpu / double(steps) : 0.0;
+  // One thread: CPU time of the benchmark thread (as every other figure); two: wall time
+  // (the helper thread's CPU time is not the calling thread's).
+  st.counters["us_per_step"] = steps > 0 ? 1e6 * (threads > 1 ? wall : cpu) / double(steps) : 0.0;
   st.counters["rebuilds"] = double(sys->neighbourRebuilds());
 }
 
@@ -308,9 +315,12 @@ BENCHMARK(BM_Force)
     ->ArgNames({"model", "pile"})
     ->Unit(benchmark::kMicrosecond)
     ->Apply([](benchmark::internal::Benchmark* b) { withStats(b); });
+// order 0: numbered layer by layer (the default), 1: along x (pile.order = "x"), which two
+// threads need; the same pile.
 BENCHMARK(BM_VerletStep)
-    ->ArgsProduct({{0, 1}, {0, 1}})
-    ->ArgNames({"model", "pile"})
+    ->ArgsProduct({{0, 1}, {0, 1}, {0}, {1}})
+    ->ArgsProduct({{0, 1}, {0, 1}, {1}, {1, 2}})
+    ->ArgNames({"model", "pile", "order", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->Apply([](benchmark::internal::Benchmark* b) { withStats(b); });
 BENCHMARK(BM_LinearCombination)

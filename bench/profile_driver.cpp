@@ -3,7 +3,9 @@
  * (valgrind --tool=callgrind, perf) where a time-based benchmark loop does not fit.
  *
  *   grainpile_profile force  A|B paper|wide COUNT          COUNT force evaluations
- *   grainpile_profile verlet A|B paper|wide COUNT          COUNT Verlet steps, dt 1e-7 s
+ *   grainpile_profile verlet A|B paper|wide COUNT [THREADS] COUNT Verlet steps, dt 1e-7 s;
+ *                                                          with THREADS (1 or 2): the pile
+ *                                                          numbered along x, numerics.threads
  *   grainpile_profile arkode A|B paper|wide SIMTIME [TABLE [stock]]
  *                                                          ARKODE rtol 1e-6 for SIMTIME s
  *
@@ -56,7 +58,7 @@ __attribute__((noinline)) Work profiledWork(const std::string& what, const model
 
 int main(int argc, char** argv) {
   if (argc < 5) {
-    std::fprintf(stderr, "usage: %s force|verlet|arkode A|B paper|wide AMOUNT [TABLE [stock]]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s force|verlet|arkode A|B paper|wide AMOUNT [TABLE [stock] | THREADS]\n", argv[0]);
     return 2;
   }
   const std::string what = argv[1];
@@ -64,8 +66,9 @@ int main(int argc, char** argv) {
   const bench::PileSize size = std::strcmp(argv[3], "wide") == 0 ? bench::PileSize::Wide
                                                                  : bench::PileSize::Paper;
   const double amount = std::atof(argv[4]);
-  const auto& sp = bench::settledPile(type, size);
-  auto sys = bench::makeSystem(sp);
+  const int threads = what == "verlet" && argc > 5 ? std::atoi(argv[5]) : 0;
+  const auto& sp = threads > 0 ? bench::settledPileAlongX(type, size) : bench::settledPile(type, size);
+  auto sys = bench::makeSystem(sp, threads > 0 ? threads : 1);
   State s = sp.settled;
   std::vector<double> acc(2 * sys->grainCount());
   sys->accelerations(0.0, s.data(), acc.data());  // neighbour list built outside the count

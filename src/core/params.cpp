@@ -47,6 +47,7 @@ void ModelParams::validate() const {
                "numerics.neighbour_skin", neighbourSkin, "in (0, 1] (fraction of sigma)");
   requireParam(finite(maxOverlapFraction) && maxOverlapFraction > 0 && maxOverlapFraction < 1,
                "numerics.max_overlap", maxOverlapFraction, "in (0, 1) (fraction of sigma)");
+  requireParam(threads == 1 || threads == 2, "numerics.threads", threads, "1 or 2");
 }
 
 void PileParams::validate() const {

@@ -104,6 +104,45 @@ void VerletIntegrator::step(const Dynamics& dynamics, State& state, double h, do
   std::copy(aux, aux + a, stepStart_.begin() + long(2 * p));
 
   const double halfH = 0.5 * h;
+  if (a == 0) {
+    // A force routine that splits the grains over threads drifts and kicks each grain on
+    // the thread that evaluates it: the same operations per grain as below.
+    struct Work final : GrainWork {
+      double *x, *v, *x0, *v0, *vHalf;
+      const double* acc;
+      std::size_t n;
+      double h;
+      void before(std::size_t lo, std::size_t hi) const override {
+        for (const std::size_t c : {lo, n + lo})
+          verlet_kernels::drift(x + c, v + c, acc + c, x0 + c, v0 + c, vHalf + c, h, hi - lo);
+      }
+      void after(std::size_t lo, std::size_t hi) const override {
+        for (const std::size_t c : {lo, n + lo})
+          verlet_kernels::kick(v + c, vHalf + c, acc + c, h, hi - lo);
+      }
+    } work;
+    work.x = x;
+    work.v = v;
+    work.x0 = x0;
+    work.v0 = v0;
+    work.vHalf = vHalf;
+    work.acc = acc;
+    work.n = state.grainCount;
+    work.h = h;
+    bool split = false;
+    try {
+      // Reads a grain's old accelerations (drift) and then writes its new ones, both in
+      // acc_, before its kick reads them.
+      split = dynamics.accelerationsSplit(tNew, y, acc_.data(), work);
+    } catch (...) {
+      std::copy(stepStart_.begin(), stepStart_.end(), state.values.begin());
+      throw;
+    }
+    if (split) {
+      state.time = tNew;
+      return;
+    }
+  }
   // One pass: keep the start of the step, then drift and kick.
   verlet_kernels::drift(x, v, acc, x0, v0, vHalf, h, p);
   for (std::size_t j = 0; j < a; ++j) aux[j] += h * auxRate_[j];  // Euler predictor

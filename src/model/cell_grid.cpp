@@ -30,6 +30,12 @@ GRAINPILE_CLONES long movedBeyond(const double* x, const double* y, const double
 
 NeighbourList::NeighbourList(double cutoff, double skin) : cutoff_(cutoff), skin_(skin) {}
 
+bool NeighbourList::movedBeyond(const double* x, const double* y, std::size_t lo,
+                                std::size_t hi) const {
+  return kernels::movedBeyond(x + lo, y + lo, refX_.data() + lo, refY_.data() + lo, hi - lo,
+                              0.25 * skin_ * skin_) != 0;
+}
+
 bool NeighbourList::update(const double* x, const double* y, std::size_t n) {
   if (valid_ && refX_.size() == n) {
     if (kernels::movedBeyond(x, y, refX_.data(), refY_.data(), n, 0.25 * skin_ * skin_) == 0)

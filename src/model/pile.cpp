@@ -160,7 +160,26 @@ Pile buildPile(const PileParams& p, const GrainParams& grain) {
   checkOverlaps(pile, p.maxInitialOverlap);
   pile.perfectLattice = literal && vacancies == 0 && p.displacementAmplitude == 0 &&
                         p.velocityAmplitude == 0;
+  if (p.orderAlongX) orderAlongX(pile);
   return pile;
+}
+
+void orderAlongX(Pile& pile) {
+  const std::size_t n = pile.grainCount();
+  const State old = pile.initial;
+  const double* x = old.data();
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+  const std::vector<double> radius = pile.radius, mass = pile.mass;
+  const std::vector<int> layer = pile.layer;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = order[k];
+    pile.radius[k] = radius[i];
+    pile.mass[k] = mass[i];
+    pile.layer[k] = layer[i];
+    for (std::size_t block = 0; block < 4; ++block) pile.initial.values[block * n + k] = old.values[block * n + i];
+  }
 }
 
 Pile makePile(double boxWidth, const GrainParams& grain, std::vector<double> radius,

@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <sstream>
 #include <vector>
 
 #include "grainpile/core/error.hpp"
 #include "../core/simd_clones.hpp"
+#include "helper_thread.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -60,6 +62,14 @@ GRAINPILE_CLONES long finishAccelerations(double* ax, double* ay, const double* 
 
 }  // namespace kernels
 
+/// A run of grains [lo, hi) and the slices of the candidate lists that belong to it (the
+/// lists are sorted by grain): walls, base-row pairs, floor and corrugation band.
+struct System::Share {
+  std::size_t lo = 0, hi = 0;
+  std::size_t wallLo = 0, wallHi = 0, baseLo = 0, baseHi = 0;
+  std::size_t floorLo = 0, floorHi = 0, bandLo = 0, bandHi = 0;
+};
+
 /// Scratch space of the force loop, sized at neighbour-list builds (no allocation per call).
 struct System::Workspace {
   std::size_t builtAt = std::size_t(-1);  ///< neighbour-list build the lists belong to
@@ -81,6 +91,8 @@ struct System::Workspace {
   std::vector<double> baseForce;  ///< per candidate pair, interleaved [N]
   /// Grains that may touch a side wall; cosine base: the floor and the corrugation band.
   std::vector<std::uint32_t> wallGrains, floorGrains, bandGrains;
+  /// numerics.threads = 2: the runs of grains of each thread (splitGrains()).
+  std::vector<Share> runs[2];
 };
 
 System::System(const ModelParams& params, const Pile& pile)
@@ -115,6 +127,7 @@ System::System(const ModelParams& params, const Pile& pile)
   work_ = std::make_unique<Workspace>();
   uniform_ = std::all_of(radius_.begin(), radius_.end(), [&](double r) { return r == radius_[0]; }) &&
              std::all_of(mass_.begin(), mass_.end(), [&](double m) { return m == mass_[0]; });
+  if (params_.threads == 2) helper_ = std::make_unique<detail::HelperThread>();
   setTilt(0.0);
   setDragRate(params_.settlingDragRate);
 }
@@ -218,6 +231,59 @@ void System::refreshContactLists(const double* x, const double* h) const {
       if (h[i] < bandTop + skin_) w.bandGrains.push_back(std::uint32_t(i));
     }
   }
+  if (helper_) splitGrains(x);
+}
+
+namespace {
+
+/// More runs than this per thread (grains not numbered along x): split by index instead.
+constexpr std::size_t kMaxRuns = 64;
+
+/// The slice [lo, hi) of a list of grains sorted by grain that holds grains lo .. hi - 1.
+void slice(const std::vector<std::uint32_t>& list, std::size_t lo, std::size_t hi,
+           std::size_t& from, std::size_t& to) {
+  from = std::size_t(std::lower_bound(list.begin(), list.end(), std::uint32_t(lo)) - list.begin());
+  to = std::size_t(std::lower_bound(list.begin(), list.end(), std::uint32_t(hi)) - list.begin());
+}
+
+}  // namespace
+
+void System::splitGrains(const double* x) const {
+  // Grains left of the median x to thread 0, the others to thread 1, in runs of consecutive
+  // indices (the pile is numbered layer by layer along x: two runs per layer). Only the few
+  // pairs across the median then join grains of different threads.
+  Workspace& w = *work_;
+  const std::size_t n = grainCount();
+  std::vector<double> sorted(x, x + n);
+  std::nth_element(sorted.begin(), sorted.begin() + long(n / 2), sorted.end());
+  const double median = sorted[n / 2];
+  for (auto& r : w.runs) r.clear();
+  for (std::size_t i = 0; i < n;) {
+    const int owner = x[i] < median ? 0 : 1;
+    std::size_t end = i + 1;
+    while (end < n && (x[end] < median ? 0 : 1) == owner) ++end;
+    Share share;
+    share.lo = i;
+    share.hi = end;
+    w.runs[owner].push_back(share);
+    i = end;
+  }
+  if (w.runs[0].size() > kMaxRuns || w.runs[1].size() > kMaxRuns || w.runs[0].empty() ||
+      w.runs[1].empty()) {
+    for (auto& r : w.runs) r.clear();
+    Share a, b;
+    a.hi = b.lo = n / 2;
+    b.hi = n;
+    w.runs[0].push_back(a);
+    w.runs[1].push_back(b);
+  }
+  for (auto& runs : w.runs)
+    for (Share& r : runs) {
+      slice(w.wallGrains, r.lo, r.hi, r.wallLo, r.wallHi);
+      slice(w.baseGrain, r.lo, r.hi, r.baseLo, r.baseHi);
+      slice(w.floorGrains, r.lo, r.hi, r.floorLo, r.floorHi);
+      slice(w.bandGrains, r.lo, r.hi, r.bandLo, r.bandHi);
+    }
 }
 
 // External linkage on purpose (simd_clones.hpp).
@@ -364,43 +430,52 @@ int pairForces(const Law& law, const LoopData& d, bool uniform, bool base) {
 }  // namespace
 
 template <class Law>
-void System::accumulate(const Law& law, double t, const double* y) const {
+int System::pairLoops(const Law& law, const double* y, const Share& s) const {
   const std::size_t n = grainCount();
-  const double* x = y;
-  const double* h = y + n;
-  const double* vx = y + 2 * n;
-  const double* vy = y + 3 * n;
-  const double minFraction = std::max(1.0 - params_.maxOverlapFraction,
-                                      exp6_ ? exp6_->coreFraction() : 0.0);
-
-  neighbours_->update(x, h, n);
   Workspace& w = *work_;
-  if (w.builtAt != neighbours_->rebuilds()) refreshContactLists(neighbours_->refX(), neighbours_->refY());
-  kernels::Vec2* const force = reinterpret_cast<kernels::Vec2*>(w.force.data());
-
   LoopData d{};
-  d.x = x;
-  d.h = h;
-  d.vx = vx;
-  d.vy = vy;
+  d.x = y;
+  d.h = y + n;
+  d.vx = y + 2 * n;
+  d.vy = y + 3 * n;
   d.radius = radius_.data();
   d.mass = mass_.data();
   d.baseX = baseX_.data();
   d.baseRadius = baseRadius_;
-  d.minFraction = minFraction;
-
-  // Pairs: forces per pair, then summed in list order (rows of the first grain).
-  const std::size_t pairs = neighbours_->pairCount();
-  const std::uint32_t* first = neighbours_->first();
-  const std::uint32_t* second = neighbours_->second();
-  d.first = first;
-  d.second = second;
-  d.count = pairs;
+  d.minFraction = std::max(1.0 - params_.maxOverlapFraction, exp6_ ? exp6_->coreFraction() : 0.0);
+  // Pairs: forces per pair (the pairs of first grains lo .. hi - 1 are contiguous).
+  const std::uint32_t* offsets = neighbours_->offsets();
+  const std::size_t from = offsets[s.lo], to = offsets[s.hi];
+  d.first = neighbours_->first() + from;
+  d.second = neighbours_->second() + from;
+  d.count = to - from;
   d.uniformContact = uniform_ ? 2 * radius_[0] : 1.0;
   d.uniformMeff = uniform_ ? 0.5 * mass_[0] : 0.0;
-  d.out = w.pairForce.data();
-  if (pairForces(law, d, uniform_, false) != 0) {
-    for (std::size_t p = 0; p < pairs; ++p) {
+  d.out = w.pairForce.data() + 2 * from;
+  int flags = pairForces(law, d, uniform_, false) != 0 ? 1 : 0;
+  if (params_.base.type == BaseType::ImmobileRow) {
+    d.first = w.baseGrain.data() + s.baseLo;
+    d.second = w.baseIndex.data() + s.baseLo;
+    d.count = s.baseHi - s.baseLo;
+    d.uniformContact = uniform_ ? radius_[0] + baseRadius_ : 1.0;
+    d.uniformMeff = uniform_ ? mass_[0] : 0.0;
+    d.out = w.baseForce.data() + 2 * s.baseLo;
+    if (pairForces(law, d, uniform_, true) != 0) flags |= 2;
+  }
+  return flags;
+}
+
+void System::throwOverlap(double t, const double* y, int flags) const {
+  const std::size_t n = grainCount();
+  const double* x = y;
+  const double* h = y + n;
+  const double minFraction =
+      std::max(1.0 - params_.maxOverlapFraction, exp6_ ? exp6_->coreFraction() : 0.0);
+  const Workspace& w = *work_;
+  if (flags & 1) {
+    const std::uint32_t* first = neighbours_->first();
+    const std::uint32_t* second = neighbours_->second();
+    for (std::size_t p = 0; p < neighbours_->pairCount(); ++p) {
       const std::uint32_t i = first[p], j = second[p];
       const double contact = radius_[i] + radius_[j];
       const double dist = std::hypot(x[i] - x[j], h[i] - h[j]);
@@ -411,6 +486,26 @@ void System::accumulate(const Law& law, double t, const double* y) const {
                              t, i, kBlowUpHint);
     }
   }
+  if (flags & 2) {
+    for (std::size_t e = 0; e < w.baseGrain.size(); ++e) {
+      const std::uint32_t i = w.baseGrain[e];
+      const double contact = radius_[i] + baseRadius_;
+      const double dist = std::hypot(x[i] - baseX_[w.baseIndex[e]], h[i]);
+      if (dist < contact && dist < minFraction * contact)
+        throw NumericalError("overlap with the base past the model's safe core", t, i, kBlowUpHint);
+    }
+  }
+}
+
+template <class Law>
+void System::sumForces(const Law& law, const double* y, const Share& s) const {
+  const std::size_t n = grainCount();
+  const double* x = y;
+  const double* h = y + n;
+  const double* vx = y + 2 * n;
+  const double* vy = y + 3 * n;
+  Workspace& w = *work_;
+  kernels::Vec2* const force = reinterpret_cast<kernels::Vec2*>(w.force.data());
   {
     // Grain i: minus the forces of the pairs it is second in, in pair order, plus the sum
     // over its own row. The same operations in the same order as accumulating
@@ -420,7 +515,7 @@ void System::accumulate(const Law& law, double t, const double* y) const {
     const std::uint32_t* own = w.own.data();
     const std::uint32_t* incoming = w.incoming.data();
     const kernels::Vec2* const pairForce = reinterpret_cast<const kernels::Vec2*>(w.pairForce.data());
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = s.lo; i < s.hi; ++i) {
       kernels::Vec2 in = {0.0, 0.0};
       for (std::size_t k = 0; k < inWidth; ++k) in -= pairForce[incoming[i * inWidth + k]];
       kernels::Vec2 sum = {0.0, 0.0};
@@ -431,7 +526,8 @@ void System::accumulate(const Law& law, double t, const double* y) const {
 
   // Side walls: mirror images, with the eta hysteresis while moving away.
   const double keep = 1.0 - params_.wallEta;
-  for (const std::uint32_t i : w.wallGrains) {
+  for (std::size_t e = s.wallLo; e < s.wallHi; ++e) {
+    const std::uint32_t i = w.wallGrains[e];
     const double r = radius_[i];
     if (x[i] < r) {
       double fn = law.force(2 * x[i], 2 * r, 2 * vx[i], 0.5 * mass_[i]);
@@ -446,38 +542,24 @@ void System::accumulate(const Law& law, double t, const double* y) const {
 
   // Base.
   if (params_.base.type == BaseType::ImmobileRow) {
-    const std::size_t entries = w.baseGrain.size();
-    d.first = w.baseGrain.data();
-    d.second = w.baseIndex.data();
-    d.count = entries;
-    d.uniformContact = uniform_ ? radius_[0] + baseRadius_ : 1.0;
-    d.uniformMeff = uniform_ ? mass_[0] : 0.0;
-    d.out = w.baseForce.data();
-    if (pairForces(law, d, uniform_, true) != 0) {
-      for (std::size_t e = 0; e < entries; ++e) {
-        const std::uint32_t i = w.baseGrain[e];
-        const double contact = radius_[i] + baseRadius_;
-        const double dist = std::hypot(x[i] - baseX_[w.baseIndex[e]], h[i]);
-        if (dist < contact && dist < minFraction * contact)
-          throw NumericalError("overlap with the base past the model's safe core", t, i, kBlowUpHint);
-      }
-    }
     const kernels::Vec2* const baseForce = reinterpret_cast<const kernels::Vec2*>(w.baseForce.data());
-    for (std::size_t e = 0; e < entries; ++e) force[w.baseGrain[e]] += baseForce[e];
+    for (std::size_t e = s.baseLo; e < s.baseHi; ++e) force[w.baseGrain[e]] += baseForce[e];
   } else {
     const double v0 = params_.base.cosineAmplitude;
     const double k = 2 * M_PI / sigma_;
     const double yb = bottomLayerHeight_;
     const double band = 0.5 * sigma_;
     const double floorY = yb - params_.grain.radius;
-    for (const std::uint32_t i : w.floorGrains) {
+    for (std::size_t e = s.floorLo; e < s.floorHi; ++e) {
+      const std::uint32_t i = w.floorGrains[e];
       const double r = radius_[i];
       if (h[i] - floorY < r) {
         const double fn = law.force(2 * (h[i] - floorY), 2 * r, 2 * vy[i], 0.5 * mass_[i]);
         force[i][1] += fn;
       }
     }
-    for (const std::uint32_t i : w.bandGrains) {
+    for (std::size_t e = s.bandLo; e < s.bandHi; ++e) {
+      const std::uint32_t i = w.bandGrains[e];
       if (h[i] >= yb + band) continue;
       const double phase = k * (x[i] - params_.grain.radius);
       double wgt = 1.0, dw = 0.0;
@@ -490,6 +572,112 @@ void System::accumulate(const Law& law, double t, const double* y) const {
       force[i][1] -= v0 * (1 - std::cos(phase)) * dw;
     }
   }
+}
+
+template <class Law>
+void System::accumulate(const Law& law, double t, const double* y) const {
+  const std::size_t n = grainCount();
+  neighbours_->update(y, y + n, n);
+  Workspace& w = *work_;
+  if (w.builtAt != neighbours_->rebuilds()) refreshContactLists(neighbours_->refX(), neighbours_->refY());
+  Share all;
+  all.hi = n;
+  all.wallHi = w.wallGrains.size();
+  all.baseHi = w.baseGrain.size();
+  all.floorHi = w.floorGrains.size();
+  all.bandHi = w.bandGrains.size();
+  const int flags = pairLoops(law, y, all);
+  if (flags != 0) throwOverlap(t, y, flags);
+  sumForces(law, y, all);
+}
+
+template <class Law>
+void System::evaluateSplit(const Law& law, double t, double* y, double* acc,
+                           const GrainWork& work) const {
+  const std::size_t n = grainCount();
+  const double* x = y;
+  const double* h = y + n;
+  const double* vx = y + 2 * n;
+  const double* vy = y + 3 * n;
+  Workspace& w = *work_;
+  // The list may have been rebuilt by another call (energies, or accelerations()).
+  if (neighbours_->valid(n) && w.builtAt != neighbours_->rebuilds())
+    refreshContactLists(neighbours_->refX(), neighbours_->refY());
+  if (w.runs[0].empty() && w.runs[1].empty()) {
+    // Before the first build: any split will do for the drift.
+    Share a, b;
+    a.hi = b.lo = n / 2;
+    b.hi = n;
+    w.runs[0].push_back(a);
+    w.runs[1].push_back(b);
+  }
+  struct alignas(64) Flags {
+    long state = 0;  ///< a grain moved beyond skin/2, or the state fails checkState()
+    int overlap = 0;  ///< pairLoops() flags
+    long accel = 0;   ///< a non-finite acceleration
+  };
+  Flags flags[2];
+  std::exception_ptr failure;
+  const double lo = -sigma_, hi = boxWidth_ + sigma_;
+  // 1: drift, then the state checks and the neighbour-list test, per thread.
+  const auto drift = [&](int c) {
+    Flags& f = flags[c];
+    const bool listed = neighbours_->valid(n);
+    for (const Share& r : w.runs[c]) {
+      work.before(r.lo, r.hi);
+      const std::size_t m = r.hi - r.lo;
+      f.state |= kernels::stateFlags(x + r.lo, h + r.lo, vx + r.lo, vy + r.lo, m, lo, hi);
+      f.state |= long(!listed || neighbours_->movedBeyond(x, h, r.lo, r.hi));
+    }
+  };
+  // 2 (the calling thread alone): the checks that name a grain, and a new neighbour list.
+  const auto rebuild = [&](int) {
+    if ((flags[0].state | flags[1].state) == 0) return;
+    try {
+      checkState(t, y);
+      neighbours_->update(x, h, n);
+      if (w.builtAt != neighbours_->rebuilds()) refreshContactLists(neighbours_->refX(), neighbours_->refY());
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  };
+  // 3: pair forces of the thread's grains' rows and base-row pairs.
+  const auto pairs = [&](int c) {
+    if (failure) return;
+    for (const Share& r : w.runs[c]) flags[c].overlap |= pairLoops(law, y, r);
+  };
+  // 4: sums, accelerations and kick of the thread's grains.
+  const auto finish = [&](int c) {
+    if (failure || (flags[0].overlap | flags[1].overlap) != 0) return;
+    const double* force = w.force.data();
+    for (const Share& r : w.runs[c]) {
+      sumForces(law, y, r);
+      const std::size_t m = r.hi - r.lo;
+      flags[c].accel |= kernels::finishAccelerations(acc + r.lo, acc + n + r.lo, force + 2 * r.lo,
+                                                    vx + r.lo, vy + r.lo, invMass_.data() + r.lo,
+                                                    m, gx_, gy_, drag_);
+      work.after(r.lo, r.hi);
+    }
+  };
+  const detail::HelperThread::Phase phases[] = {
+      detail::HelperThread::phase(drift), detail::HelperThread::phase(rebuild, true),
+      detail::HelperThread::phase(pairs), detail::HelperThread::phase(finish)};
+  helper_->run(phases, 4);
+  if (failure) std::rethrow_exception(failure);
+  if (const int overlap = flags[0].overlap | flags[1].overlap) throwOverlap(t, y, overlap);
+  if ((flags[0].accel | flags[1].accel) != 0) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(acc[i]) || !std::isfinite(acc[n + i]))
+        throw NumericalError("non-finite force", t, i, kBlowUpHint);
+    }
+  }
+}
+
+bool System::accelerationsSplit(double t, double* y, double* acc, const GrainWork& work) const {
+  if (!helper_) return false;
+  if (exp6_) evaluateSplit(*exp6_, t, y, acc, work);
+  else evaluateSplit(*hertz_, t, y, acc, work);
+  return true;
 }
 
 void System::accelerations(double t, const double* y, double* acc) const {

@@ -107,6 +107,11 @@ expect_error window-long "observe.roughness_window is longer than protocol.t_max
 expect_error checkpoint-multiple "checkpoint.interval must be 0 or a whole multiple of protocol.check_interval = 0.001 s (got 0.0125 s)" --set checkpoint.interval=0.0125
 expect_error checkpoint-negative "checkpoint.interval must be >= 0 s" --set checkpoint.interval=-1.0
 expect_error checkpoint-type "checkpoint.interval must be a number" --set checkpoint.interval=often
+expect_error threads-range "numerics.threads must be 1 or 2 (got 3)" --set numerics.threads=3
+expect_error threads-layers "numerics.threads = 2 needs pile.order = \"x\"" --set numerics.threads=2
+expect_error threads-arkode "numerics.threads applies to integrator.method = \"verlet\" only" --set integrator.method=arkode --set numerics.threads=2 --set pile.order=x
+expect_error order-value "pile.order must be one of" --set pile.order=columns
+expect_error state-and-order "pile.order has no effect with pile.initial_state" --set "pile.initial_state=\"$good\"" --set pile.order=x
 
 fi
 
@@ -137,6 +142,7 @@ PY
 if [ "$part" = blowup ] || [ "$part" = all ]; then
   blowup energy "kinetic energy .* exceeds the limit" --set model.type=B --set integrator.dt=1e-3 --set checkpoint.interval=0.002
   blowup box "grain left the box" --set integrator.dt=3e-4
+  blowup box-threads "grain left the box" --set integrator.dt=3e-4 --set numerics.threads=2 --set pile.order=x
 fi
 
 if [ "$failures" -ne 0 ]; then

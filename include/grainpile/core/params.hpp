@@ -64,6 +64,10 @@ struct ModelParams {
   double neighbourSkin = 0.2;
   /// Model B: an overlap beyond this fraction of sigma is a blow-up, in (0, 1).
   double maxOverlapFraction = 0.2;
+  /// Threads of a Verlet step, 1 or 2 (the results are bitwise the same). With 2, each
+  /// thread drifts, evaluates and kicks its own grains (the pile split at the median x), and
+  /// the second one spins while a run steps.
+  int threads = 1;
   void validate() const;
 };
 
@@ -78,6 +82,11 @@ struct PileParams {
   double sizeSpread = 0.0;  ///< radii uniform in r (1 +- spread), in [0, 0.2]; mass ~ r^2
   /// Largest initial overlap allowed, as a fraction of the pair's contact distance.
   double maxInitialOverlap = 0.01;
+  /// Grain numbering: layer by layer from the bottom, each along x (the lattice's own), or
+  /// along x across the layers (numerics.threads = 2 then splits the grains into two index
+  /// ranges). The same pile either way; a run's numbers differ in the last bits, and so its
+  /// trajectory beyond the first fractions of a second.
+  bool orderAlongX = false;
   std::uint64_t seed = 1;  ///< seeds every random choice of the preparation
   void validate() const;
 };

@@ -9,6 +9,8 @@
  */
 #include <cstddef>
 
+#include "grainpile/core/grain_work.hpp"
+
 namespace grainpile::integrate {
 
 class Dynamics {
@@ -26,6 +28,19 @@ class Dynamics {
    * @throws NumericalError when the state is unphysical
    */
   virtual void accelerations(double t, const double* y, double* acc) const = 0;
+
+  /**
+   * accelerations() with per-grain work around it, if the implementation splits the grains
+   * over threads: every grain goes through work.before() before its forces are computed and
+   * through work.after() once its acceleration is final, on the thread that evaluates it.
+   * Returns false, having done nothing, if it does not split them (the default); the caller
+   * then does the work itself around accelerations(). Only without auxiliary components.
+   * Throws (as accelerations() does) only after every grain's before().
+   */
+  virtual bool accelerationsSplit(double /*t*/, double* /*y*/, double* /*acc*/,
+                                  const GrainWork& /*work*/) const {
+    return false;
+  }
 
   /// Time derivatives of the auxiliary components (A values). Default: none.
   virtual void auxRates(double /*t*/, const double* /*y*/, double* /*auxDot*/) const {}

@@ -28,6 +28,11 @@ class NeighbourList {
   bool update(const double* x, const double* y, std::size_t n);
   /// Forces a rebuild at the next update().
   void invalidate() { valid_ = false; }
+  /// Whether update() with n grains may keep the list: built, for n grains, not invalidated.
+  bool valid(std::size_t n) const { return valid_ && refX_.size() == n; }
+  /// Whether any of grains lo .. hi - 1 moved more than skin/2 from the last build (the
+  /// test update() makes, for a range; @pre valid(n)).
+  bool movedBeyond(const double* x, const double* y, std::size_t lo, std::size_t hi) const;
 
   std::size_t pairCount() const { return first_.size(); }
   const std::uint32_t* first() const { return first_.data(); }

@@ -45,6 +45,10 @@ struct Pile {
  */
 Pile buildPile(const PileParams& pile, const GrainParams& grain);
 
+/// Renumbers the grains by their initial x (ties: the old order), every per-grain array
+/// and the initial state alike (pile.order = "x").
+void orderAlongX(Pile& pile);
+
 /**
  * A pile from explicit positions and velocities (e.g. a saved state), with the same checks.
  * @param layer may be empty (then all -1)

@@ -33,12 +33,17 @@
 #include <memory>
 #include <vector>
 
+#include "grainpile/core/grain_work.hpp"
 #include "grainpile/core/params.hpp"
 #include "grainpile/model/cell_grid.hpp"
 #include "grainpile/model/contact_law.hpp"
 #include "grainpile/model/pile.hpp"
 
 namespace grainpile::model {
+
+namespace detail {
+class HelperThread;
+}
 
 class System {
  public:
@@ -72,6 +77,14 @@ class System {
    * @throws NumericalError on a blow-up, with time t and the grain
    */
   void accelerations(double t, const double* y, double* acc) const;
+  /**
+   * With numerics.threads = 2: accelerations() on two threads, the grains split at the
+   * median x of the last neighbour-list build; each grain goes through work.before() before
+   * its forces are computed and work.after() once its acceleration is final, on the thread
+   * that owns it. Bitwise the accelerations of accelerations(). Throws as accelerations()
+   * does, after every grain's before(). Returns false, having done nothing, with 1 thread.
+   */
+  bool accelerationsSplit(double t, double* y, double* acc, const GrainWork& work) const;
   bool velocityDependent() const;
 
   double kineticEnergy(const double* y) const;
@@ -94,8 +107,20 @@ class System {
 
  private:
   struct Workspace;
+  struct Share;
   /// Sums every force on the grains into the workspace (interleaved x, y) [N].
   template <class Law> void accumulate(const Law& law, double t, const double* y) const;
+  /// The pair and base-row loops over the pairs of grains [lo, hi); nonzero on an overlap
+  /// past the safe core (bit 1: grain pairs, bit 2: the base row).
+  template <class Law> int pairLoops(const Law& law, const double* y, const Share& s) const;
+  /// Throws the overlap error pairLoops() flagged (the first pair in list order).
+  void throwOverlap(double t, const double* y, int flags) const;
+  /// Sums the pair, wall and base forces onto grains [lo, hi) (after pairLoops()).
+  template <class Law> void sumForces(const Law& law, const double* y, const Share& s) const;
+  template <class Law>
+  void evaluateSplit(const Law& law, double t, double* y, double* acc, const GrainWork& work) const;
+  /// The grains of each thread, in runs of indices, from the positions of the last build.
+  void splitGrains(const double* x) const;
   void refreshContactLists(const double* x, const double* h) const;
   template <class Law> double elasticEnergy(const Law& law, const double* y) const;
   void checkState(double t, const double* y) const;
@@ -113,6 +138,7 @@ class System {
   bool uniform_ = false;
   double skin_ = 0.0;
   std::unique_ptr<Workspace> work_;  ///< per-pair scratch and contact candidate lists
+  std::unique_ptr<detail::HelperThread> helper_;  ///< the second thread (numerics.threads = 2)
 };
 
 }  // namespace grainpile::model

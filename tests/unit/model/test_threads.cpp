@@ -1,0 +1,146 @@
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "grainpile/core/error.hpp"
+#include "grainpile/integrate/system_dynamics.hpp"
+#include "grainpile/integrate/verlet_integrator.hpp"
+#include "model_fixtures.hpp"
+
+// numerics.threads = 2: each thread drifts, evaluates and kicks its own grains. The
+// promise is bitwise the one-thread results, rebuilds and errors included.
+
+using namespace grainpile;
+
+namespace {
+
+struct Case {
+  ModelType type;
+  BaseType base;
+  bool tsuji;
+  double sizeSpread;
+  bool alongX;
+};
+
+model::Pile movingPile(const Case& c, std::uint64_t seed) {
+  PileParams pp;
+  pp.layerCounts = {30, 29, 30, 29};
+  pp.displacementAmplitude = 8e-6;
+  pp.velocityAmplitude = 0.2;  // grains cross skin/2 within the run: the list is rebuilt
+  pp.sizeSpread = c.sizeSpread;
+  pp.maxInitialOverlap = 0.2;
+  pp.orderAlongX = c.alongX;
+  pp.seed = seed;
+  return model::buildPile(pp, GrainParams{});
+}
+
+ModelParams paramsFor(const Case& c, int threads) {
+  ModelParams p = test::modelParams(c.type, 0.5, 0.75);
+  p.hertz.tsujiDamping = c.tsuji;
+  p.base.type = c.base;
+  p.threads = threads;
+  return p;
+}
+
+/// Verlet for `steps` steps of dt from the pile's initial state, tilted, with drag.
+State run(const model::Pile& pile, const ModelParams& p, double dt, long steps,
+          std::size_t* rebuilds = nullptr) {
+  model::System sys(p, pile);
+  sys.setTilt(0.4);
+  sys.setDragRate(5.0);
+  integrate::SystemDynamics dyn(sys);
+  integrate::VerletIntegrator verlet({dt});
+  State s = pile.initial;
+  verlet.advance(dyn, s, double(steps) * dt, nullptr, nullptr);
+  if (rebuilds) *rebuilds = sys.neighbourRebuilds();
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][threads]") {
+  const Case cases[] = {
+      {ModelType::A, BaseType::ImmobileRow, false, 0.0, true},
+      {ModelType::A, BaseType::ImmobileRow, false, 0.05, true},
+      {ModelType::A, BaseType::Cosine, false, 0.05, true},
+      {ModelType::B, BaseType::ImmobileRow, false, 0.0, true},
+      {ModelType::B, BaseType::ImmobileRow, true, 0.05, true},
+      {ModelType::B, BaseType::Cosine, false, 0.0, true},
+      // Numbered layer by layer: many runs per thread (slow, but the same numbers).
+      {ModelType::A, BaseType::ImmobileRow, false, 0.05, false},
+      {ModelType::B, BaseType::Cosine, true, 0.0, false},
+  };
+  for (const Case& c : cases) {
+    const model::Pile pile = movingPile(c, 11);
+    std::size_t rebuilds = 0;
+    const State one = run(pile, paramsFor(c, 1), 2e-6, 3000, &rebuilds);
+    const State two = run(pile, paramsFor(c, 2), 2e-6, 3000);
+    INFO("model " << (c.type == ModelType::A ? "A" : "B") << ", base "
+                  << (c.base == BaseType::ImmobileRow ? "row" : "cosine") << ", tsuji " << c.tsuji
+                  << ", spread " << c.sizeSpread << ", along x " << c.alongX << ", rebuilds "
+                  << rebuilds);
+    REQUIRE(rebuilds >= 3);  // the split is redone at every rebuild
+    CHECK(two.time == one.time);
+    CHECK(two.values == one.values);  // bitwise
+  }
+}
+
+TEST_CASE("A blow-up on two threads stops with the one-thread error and the step start",
+          "[model][threads]") {
+  const Case c{ModelType::A, BaseType::ImmobileRow, false, 0.0, true};
+  const model::Pile pile = movingPile(c, 5);
+  std::string what[2];
+  State state[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    model::System sys(paramsFor(c, threads), pile);
+    sys.setTilt(0.4);
+    integrate::SystemDynamics dyn(sys);
+    integrate::VerletIntegrator verlet({3e-4});  // far too long a step: grains collide hard
+    State s = pile.initial;
+    try {
+      verlet.advance(dyn, s, 1.0, nullptr, nullptr);
+    } catch (const NumericalError& e) {
+      what[threads - 1] = e.what();
+    }
+    state[threads - 1] = s;
+  }
+  INFO(what[0]);
+  REQUIRE_FALSE(what[0].empty());
+  CHECK(what[1] == what[0]);
+  CHECK(state[1].time == state[0].time);
+  CHECK(state[1].values == state[0].values);  // restored to the start of the failed step
+}
+
+TEST_CASE("pile.order = x numbers the same pile by increasing x", "[model][pile]") {
+  PileParams pp;
+  pp.layerCounts = {20, 19, 20, 19};
+  pp.displacementAmplitude = 1e-5;
+  pp.velocityAmplitude = 0.01;
+  pp.sizeSpread = 0.05;
+  pp.vacancyFraction = 0.1;
+  pp.seed = 3;
+  const model::Pile layers = model::buildPile(pp, GrainParams{});
+  pp.orderAlongX = true;
+  const model::Pile alongX = model::buildPile(pp, GrainParams{});
+  const std::size_t n = layers.grainCount();
+  REQUIRE(alongX.grainCount() == n);
+  const double* x = alongX.initial.data();
+  CHECK(std::is_sorted(x, x + n));
+  CHECK_FALSE(std::is_sorted(layers.initial.data(), layers.initial.data() + n));
+  // Every grain of one numbering is in the other, with its radius, mass, layer and state.
+  using Grain = std::vector<double>;
+  auto grains = [](const model::Pile& p) {
+    const std::size_t m = p.grainCount();
+    std::vector<Grain> out;
+    for (std::size_t i = 0; i < m; ++i) {
+      Grain g{p.radius[i], p.mass[i], double(p.layer[i])};
+      for (std::size_t b = 0; b < 4; ++b) g.push_back(p.initial.values[b * m + i]);
+      out.push_back(g);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  CHECK(grains(alongX) == grains(layers));
+}
