@@ -67,15 +67,6 @@ target_link_libraries(grainpile
 # numerics.threads = 2: a helper thread per System (src/model/helper_thread.hpp).
 find_package(Threads REQUIRED)
 target_link_libraries(grainpile PRIVATE Threads::Threads)
-# OpenMP threads for the pair loop of piles with >= 20000 listed pairs. Results do not
-# depend on the thread count. Off by default: on a 2-core machine shared with other jobs,
-# 2 threads made the 11996-grain force evaluation 7-18x slower (threads wait for a partner
-# that another job holds off its core), and no faster with OMP_WAIT_POLICY=passive.
-option(GRAINPILE_OPENMP "Split the pair loop of large piles over OpenMP threads" OFF)
-if(GRAINPILE_OPENMP)
-  find_package(OpenMP REQUIRED COMPONENTS CXX)
-  target_link_libraries(grainpile PRIVATE OpenMP::OpenMP_CXX)
-endif()
 
 file(GLOB GRAINPILE_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.cpp)
 if(GRAINPILE_APP_SOURCES)

@@ -308,7 +308,7 @@ void checkCombinations(const Reader& r, const RunConfig& c, const std::string& m
   if (disp == "net" && r.userSet("observe.path_resolution"))
     refuse("observe.path_resolution", "applies to observe.displacement = \"path\" only (it is \"net\")");
   if (c.model.threads == 2 && c.initialState.empty() && !c.pile.orderAlongX)
-    refuse("numerics.threads", "= 2 needs pile.order = \"x\": numbered layer by layer, the two threads' grains interleave along every layer and the step runs 1.5-2 times slower than with one thread");
+    refuse("numerics.threads", "= 2 needs pile.order = \"x\": numbered layer by layer, the two threads' grains interleave along every layer and the step runs about 2 times slower than with one thread");
   if (base == "row" && r.userSet("base.amplitude"))
     refuse("base.amplitude", "applies to base.type = \"cosine\" only (it is \"row\")");
   if (c.model.type == ModelType::B && c.model.hertz.tsujiDamping && r.userSet("model.reference_speed"))

@@ -44,18 +44,33 @@ def main():
 
     print("| benchmark | model | grains | before | after | unit |")
     print("|---|---|---|---|---|---|")
+    # Verlet: the layer numbering on one thread (older files: no order/threads arguments),
+    # the x numbering on one and on two threads (us_per_step: wall time with two).
+    verlet = (("", "Verlet step"), ("/order:0/threads:1", "Verlet step"),
+              ("/order:1/threads:1", "Verlet step, pile.order x"),
+              ("/order:1/threads:2", "Verlet step, pile.order x, 2 threads"))
     for kind in ("BM_Force", "BM_VerletStep"):
         for m in "01":
             for p in "01":
-                name = f"{kind}/model:{m}/pile:{p}"
-                label = "force evaluation" if kind == "BM_Force" else "Verlet step"
-                per = 1.0 if kind == "BM_Force" else 100.0
-                b, a = pair(name, lambda r: cpu_us(r["min"]) / per, "{:.1f}")
-                print(f"| {label} | {MODELS[m]} | {PILES[p]} | {b} | {a} | us (CPU) |")
-                b, a = pair(name, lambda r: r["max"]["particle_steps_per_s"] / 1e6, "{:.1f}")
-                print(f"| {label} | {MODELS[m]} | {PILES[p]} | {b} | {a} | M particle-steps/s |")
-                b, a = pair(name, lambda r: r["min"]["ns_per_pair"], "{:.2f}")
-                print(f"| {label} | {MODELS[m]} | {PILES[p]} | {b} | {a} | ns per listed pair |")
+                for suffix, label in (("", "force evaluation"),) if kind == "BM_Force" else verlet:
+                    name = f"{kind}/model:{m}/pile:{p}{suffix}"
+                    if name not in after and name not in before:
+                        continue
+                    if kind == "BM_Force":
+                        b, a = pair(name, lambda r: cpu_us(r["min"]), "{:.1f}")
+                    else:
+                        b, a = pair(name, lambda r: r["min"]["us_per_step"], "{:.1f}")
+                    unit = "us (wall)" if "threads:2" in suffix else "us (CPU)"
+                    print(f"| {label} | {MODELS[m]} | {PILES[p]} | {b} | {a} | {unit} |")
+                    if "threads:2" in suffix:
+                        n = float(PILES[p])
+                        b, a = pair(name, lambda r: n / r["min"]["us_per_step"], "{:.1f}")
+                    else:
+                        b, a = pair(name, lambda r: r["max"]["particle_steps_per_s"] / 1e6, "{:.1f}")
+                    print(f"| {label} | {MODELS[m]} | {PILES[p]} | {b} | {a} | M particle-steps/s |")
+                    b, a = pair(name, lambda r: r["min"]["ns_per_pair"], "{:.2f}")
+                    if "threads:2" not in suffix:
+                        print(f"| {label} | {MODELS[m]} | {PILES[p]} | {b} | {a} | ns per listed pair |")
     print()
     print("| ARKODE (rtol 1e-6) | model | grains | ops | us/step | rhs/step | force us | overhead us | overhead / force |")
     print("|---|---|---|---|---|---|---|---|---|")

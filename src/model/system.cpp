@@ -1,6 +1,7 @@
 #include "grainpile/model/system.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <exception>
@@ -12,9 +13,6 @@
 #include "../core/simd_clones.hpp"
 #include "helper_thread.hpp"
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace grainpile::model {
 
@@ -395,35 +393,9 @@ using kernels::runPairs;
 
 namespace {
 
-/// Below this many listed pairs one thread does the pair loop (a parallel region costs
-/// a few microseconds, and on a loaded machine a descheduled thread stalls the others).
-constexpr std::size_t kParallelPairs = 20000;
-
-/**
- * The pair loop over all d.count pairs, split over the OpenMP threads in contiguous
- * ranges when there are many pairs. Each pair's force is written to its own slot, so the
- * result does not depend on the number of threads; the sums onto the grains stay serial.
- */
+/// The pair loop over all d.count pairs (each pair's force to its own slot).
 template <class Law>
 int pairForces(const Law& law, const LoopData& d, bool uniform, bool base) {
-#ifdef _OPENMP
-  if (d.count >= kParallelPairs && omp_get_max_threads() > 1) {
-    int bad = 0;
-#pragma omp parallel reduction(| : bad)
-    {
-      const std::size_t threads = std::size_t(omp_get_num_threads());
-      const std::size_t t = std::size_t(omp_get_thread_num());
-      const std::size_t lo = d.count * t / threads, hi = d.count * (t + 1) / threads;
-      LoopData part = d;
-      part.first += lo;
-      part.second += lo;
-      part.out += 2 * lo;
-      part.count = hi - lo;
-      if (part.count > 0) bad |= runPairs(law, part, uniform, base);
-    }
-    return bad;
-  }
-#endif
   return d.count > 0 ? runPairs(law, d, uniform, base) : 0;
 }
 
@@ -673,8 +645,40 @@ void System::evaluateSplit(const Law& law, double t, double* y, double* acc,
   }
 }
 
+namespace {
+
+/// Calls between two timings of one against two threads, and steps timed of each.
+constexpr std::uint64_t kChoicePeriod = 16384, kChoiceProbe = 64;
+/// Two threads must be this much faster to be kept (a spinning helper costs a core).
+constexpr double kChoiceMargin = 0.95;
+
+double steadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double median(std::vector<double>& v) {
+  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
 bool System::accelerationsSplit(double t, double* y, double* acc, const GrainWork& work) const {
   if (!helper_) return false;
+  ThreadChoice& c = choice_;
+  const double now = steadySeconds();
+  const std::uint64_t k = c.calls++ % kChoicePeriod;
+  // The time since the previous call is the previous step, taken as that call chose.
+  if (k >= 1 && k <= kChoiceProbe) c.two.push_back(now - c.last);
+  else if (k > kChoiceProbe && k <= 2 * kChoiceProbe) c.one.push_back(now - c.last);
+  if (k == 2 * kChoiceProbe) {
+    c.useTwo = median(c.two) < kChoiceMargin * median(c.one);
+    c.two.clear();
+    c.one.clear();
+  }
+  c.last = now;
+  const bool two = k < kChoiceProbe || (k >= 2 * kChoiceProbe && c.useTwo);
+  if (!two) return false;
   if (exp6_) evaluateSplit(*exp6_, t, y, acc, work);
   else evaluateSplit(*hertz_, t, y, acc, work);
   return true;

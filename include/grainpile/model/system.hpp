@@ -30,6 +30,7 @@
  * state and on the positions at the last neighbour-list build, not on the instruction set
  * (no fused multiply-add, no library call in the loop) or the number of threads.
  */
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -82,7 +83,10 @@ class System {
    * median x of the last neighbour-list build; each grain goes through work.before() before
    * its forces are computed and work.after() once its acceleration is final, on the thread
    * that owns it. Bitwise the accelerations of accelerations(). Throws as accelerations()
-   * does, after every grain's before(). Returns false, having done nothing, with 1 thread.
+   * does, after every grain's before(). Returns false, having done nothing, with 1 thread,
+   * and in the steps it gives to one thread: every kChoicePeriod calls it times
+   * kChoiceProbe steps on two threads, then kChoiceProbe on one (the time between calls is
+   * the step), and takes the faster for the rest of the period.
    */
   bool accelerationsSplit(double t, double* y, double* acc, const GrainWork& work) const;
   bool velocityDependent() const;
@@ -139,6 +143,15 @@ class System {
   double skin_ = 0.0;
   std::unique_ptr<Workspace> work_;  ///< per-pair scratch and contact candidate lists
   std::unique_ptr<detail::HelperThread> helper_;  ///< the second thread (numerics.threads = 2)
+  /// Two threads or one, chosen by timing both now and then (the results are the same
+  /// bits either way; on a virtual machine the second core does not always pay).
+  struct ThreadChoice {
+    std::uint64_t calls = 0;
+    double last = 0.0;                ///< steady clock at the previous call [s]
+    std::vector<double> two, one;     ///< step times of the probes [s]
+    bool useTwo = true;
+  };
+  mutable ThreadChoice choice_;
 };
 
 }  // namespace grainpile::model

@@ -108,6 +108,8 @@ TEST_CASE("A blow-up on two threads stops with the one-thread error and the step
   }
   INFO(what[0]);
   REQUIRE_FALSE(what[0].empty());
+  // The first 64 steps of every timing period run on two threads: the failure is theirs.
+  CHECK(state[1].time < 64 * 3e-4);
   CHECK(what[1] == what[0]);
   CHECK(state[1].time == state[0].time);
   CHECK(state[1].values == state[0].values);  // restored to the start of the failed step
