@@ -256,7 +256,11 @@ class NullSink final : public protocol::ProtocolSink {};
 void BM_Protocol(benchmark::State& st) {
   const ModelType type = modelArg(st, 0);
   const int setup = int(st.range(1));
-  const auto& sp = bench::settledPile(type, PileSize::Paper);
+  // Setup 3: the paper's step on two threads (numerics.threads = 2, pile.order = "x").
+  const auto& sp = setup == 3 ? bench::settledPileAlongX(type, PileSize::Paper)
+                              : bench::settledPile(type, PileSize::Paper);
+  ModelParams params = sp.params;
+  params.threads = setup == 3 ? 2 : 1;
   protocol::ProtocolParams pp;
   pp.tiltStartDeg = bench::kSettleTiltDeg;
   pp.tiltStepDeg = 1.0;
@@ -273,13 +277,13 @@ void BM_Protocol(benchmark::State& st) {
     ip.arkode.relativeTolerance = 1e-6;
   } else {
     ip.kind = protocol::IntegratorKind::Verlet;
-    ip.verlet.timeStep = setup == 0 ? 1e-7 : 2e-6;
+    ip.verlet.timeStep = setup == 1 ? 2e-6 : 1e-7;
   }
   double wall = 0.0, cpu = 0.0, simulated = 0.0;
   std::size_t steps = 0, rhs = 0;
   for (auto _ : st) {
     st.PauseTiming();
-    protocol::TiltProtocol run(sp.params, sp.pile, pp, protocol::ObserveParams{}, ip);
+    protocol::TiltProtocol run(params, sp.pile, pp, protocol::ObserveParams{}, ip);
     NullSink sink;
     st.ResumeTiming();
     const double t0 = cpuNow();
@@ -296,7 +300,8 @@ void BM_Protocol(benchmark::State& st) {
   st.counters["cpu_s_per_sim_s"] = simulated > 0 ? cpu / simulated : 0.0;
   st.counters["steps"] = benchmark::Counter(double(steps), benchmark::Counter::kAvgIterations);
   st.counters["rhs"] = benchmark::Counter(double(rhs), benchmark::Counter::kAvgIterations);
-  static const char* kSetups[] = {"verlet dt=1e-7", "verlet dt=2e-6", "arkode DP45 rtol=1e-6"};
+  static const char* kSetups[] = {"verlet dt=1e-7", "verlet dt=2e-6", "arkode DP45 rtol=1e-6",
+                                  "verlet dt=1e-7 threads=2 order=x"};
   st.SetLabel(kSetups[setup]);
 }
 
@@ -340,7 +345,7 @@ BENCHMARK(BM_ArkodeStep)
     ->Unit(benchmark::kMillisecond)
     ->Apply([](benchmark::internal::Benchmark* b) { withStats(b); });
 BENCHMARK(BM_Protocol)
-    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}})
     ->ArgNames({"model", "setup"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)

@@ -11,7 +11,8 @@ import sys
 MODELS = {"0": "A", "1": "B"}
 PILES = {"0": "1196", "1": "11996"}
 TABLES = {"0": "BS23", "1": "DP45", "2": "Verner56"}
-SETUPS = {"0": "Verlet dt 1e-7 s", "1": "Verlet dt 2e-6 s", "2": "ARKODE DP45 rtol 1e-6"}
+SETUPS = {"0": "Verlet dt 1e-7 s", "1": "Verlet dt 2e-6 s", "2": "ARKODE DP45 rtol 1e-6",
+          "3": "Verlet dt 1e-7 s, 2 threads, pile.order x"}
 
 
 def load(path):
@@ -89,7 +90,7 @@ def main():
     print("| tilt protocol, 1196 grains | model | before CPU s / sim s | after CPU s / sim s | before wall | after wall |")
     print("|---|---|---|---|---|---|")
     for m in "01":
-        for s in "012":
+        for s in "0123":
             name = f"BM_Protocol/model:{m}/setup:{s}/iterations:1"
             b1, a1 = pair(name, lambda r: r["min"]["cpu_s_per_sim_s"], "{:.2f}")
             b2, a2 = pair(name, lambda r: r["min"]["wall_s_per_sim_s"], "{:.2f}")
