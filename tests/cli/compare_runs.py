@@ -5,7 +5,9 @@ Every output file must exist in both and be byte-identical, except:
   - log.txt (wall times, resume notes) and checkpoint*.bin (written at different moments);
   - tilts.csv: compared without its wall_s column;
   - summary.json: compared as JSON without any "wall_s" field.
-Usage: compare_runs.py DIR_A DIR_B   (exit 1 and a list of differences if they differ)
+  - with --except-config SECTION.KEY (repeatable): that configuration key in summary.json.
+Usage: compare_runs.py [--except-config SECTION.KEY ...] DIR_A DIR_B
+       (exit 1 and a list of differences if they differ)
 """
 import csv
 import io
@@ -45,7 +47,14 @@ def tilts_without_wall(path):
     return comments, [r[:wall] + r[wall + 1:] for r in rows]
 
 
-def main(a, b):
+def drop_config(summary, keys):
+    for key in keys:
+        section, name = key.split('.', 1)
+        summary.get('config', {}).get(section, {}).pop(name, None)
+    return summary
+
+
+def main(a, b, except_config=()):
     problems = []
     fa, fb = files(a), files(b)
     for name in sorted(fa ^ fb):
@@ -53,7 +62,8 @@ def main(a, b):
     for name in sorted(fa & fb):
         pa, pb = os.path.join(a, name), os.path.join(b, name)
         if name == 'summary.json':
-            ja, jb = strip_wall(json.load(open(pa))), strip_wall(json.load(open(pb)))
+            ja = drop_config(strip_wall(json.load(open(pa))), except_config)
+            jb = drop_config(strip_wall(json.load(open(pb))), except_config)
             if ja != jb:
                 keys = sorted(k for k in set(ja) | set(jb) if ja.get(k) != jb.get(k))
                 problems.append('summary.json differs in %s' % keys)
@@ -70,4 +80,10 @@ def main(a, b):
 
 
 if __name__ == '__main__':
-    sys.exit(main(sys.argv[1], sys.argv[2]))
+    args, skip = sys.argv[1:], []
+    while len(args) > 2 and args[0] == '--except-config':
+        skip.append(args[1])
+        args = args[2:]
+    if len(args) != 2:
+        sys.exit(__doc__)
+    sys.exit(main(args[0], args[1], skip))

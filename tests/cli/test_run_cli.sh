@@ -72,6 +72,12 @@ PY
 "$bin" run --quiet --out "$work/run2" "${short[@]}" > /dev/null
 python3 "$(dirname "$0")/compare_runs.py" "$work/run" "$work/run2" || fail "two identical runs differ"
 
+# Two threads (numbered along x) give bitwise the one-thread outputs of the same numbering.
+"$bin" run --quiet --out "$work/x1" "${short[@]}" --set pile.order=x > /dev/null
+"$bin" run --quiet --out "$work/x2" "${short[@]}" --set pile.order=x --set numerics.threads=2 > /dev/null
+python3 "$(dirname "$0")/compare_runs.py" --except-config numerics.threads "$work/x1" "$work/x2" ||
+  fail "two threads differ from one"
+
 # A run restarted from a state file it wrote reproduces the settled pile.
 "$bin" run --quiet --out "$work/restart" "${short[@]}" --set protocol.tilt_max=24.0 \
   --set "pile.initial_state=\"$work/run/state_initial.csv\"" > /dev/null || fail "restart from a state file"
