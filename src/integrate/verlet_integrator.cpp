@@ -104,14 +104,17 @@ void VerletIntegrator::step(const Dynamics& dynamics, State& state, double h, do
   std::copy(aux, aux + a, stepStart_.begin() + long(2 * p));
 
   const double halfH = 0.5 * h;
-  if (a == 0) {
+  {
     // A force routine that splits the grains over threads drifts and kicks each grain on
-    // the thread that evaluates it: the same operations per grain as below.
+    // the thread that evaluates it, and calls serial() in between for the auxiliary
+    // components: the same operations per grain, and on the aux, as below.
     struct Work final : GrainWork {
-      double *x, *v, *x0, *v0, *vHalf;
-      const double* acc;
-      std::size_t n;
-      double h;
+      double *x, *v, *x0, *v0, *vHalf, *aux, *auxRateNew;
+      const double *acc, *auxRate;
+      std::size_t n, a;
+      double h, tNew;
+      double* y;
+      const Dynamics* dynamics;
       void before(std::size_t lo, std::size_t hi) const override {
         for (const std::size_t c : {lo, n + lo})
           verlet_kernels::drift(x + c, v + c, acc + c, x0 + c, v0 + c, vHalf + c, h, hi - lo);
@@ -120,15 +123,27 @@ void VerletIntegrator::step(const Dynamics& dynamics, State& state, double h, do
         for (const std::size_t c : {lo, n + lo})
           verlet_kernels::kick(v + c, vHalf + c, acc + c, h, hi - lo);
       }
+      void serial() const override {
+        if (a == 0) return;
+        for (std::size_t j = 0; j < a; ++j) aux[j] += h * auxRate[j];  // Euler predictor
+        dynamics->auxRates(tNew, y, auxRateNew);
+      }
     } work;
     work.x = x;
     work.v = v;
     work.x0 = x0;
     work.v0 = v0;
     work.vHalf = vHalf;
+    work.aux = aux;
+    work.auxRateNew = auxRateNew;
     work.acc = acc;
+    work.auxRate = auxRate_.data();
     work.n = state.grainCount;
+    work.a = a;
     work.h = h;
+    work.tNew = tNew;
+    work.y = y;
+    work.dynamics = &dynamics;
     bool split = false;
     try {
       // Reads a grain's old accelerations (drift) and then writes its new ones, both in
@@ -139,6 +154,10 @@ void VerletIntegrator::step(const Dynamics& dynamics, State& state, double h, do
       throw;
     }
     if (split) {
+      for (std::size_t j = 0; j < a; ++j) {
+        aux[j] = auxStart[j] + halfH * (auxRate_[j] + auxRateNew[j]);
+        auxRate_[j] = auxRateNew[j];
+      }
       state.time = tNew;
       return;
     }

@@ -602,13 +602,16 @@ void System::evaluateSplit(const Law& law, double t, double* y, double* acc,
       f.state |= long(!listed || neighbours_->movedBeyond(x, h, r.lo, r.hi));
     }
   };
-  // 2 (the calling thread alone): the checks that name a grain, and a new neighbour list.
+  // 2 (the calling thread alone): the checks that name a grain and a new neighbour list if
+  // a test fired, then the caller's work on the whole state (work.serial()).
   const auto rebuild = [&](int) {
-    if ((flags[0].state | flags[1].state) == 0) return;
     try {
-      checkState(t, y);
-      neighbours_->update(x, h, n);
-      if (w.builtAt != neighbours_->rebuilds()) refreshContactLists(neighbours_->refX(), neighbours_->refY());
+      if ((flags[0].state | flags[1].state) != 0) {
+        checkState(t, y);
+        neighbours_->update(x, h, n);
+        if (w.builtAt != neighbours_->rebuilds()) refreshContactLists(neighbours_->refX(), neighbours_->refY());
+      }
+      work.serial();
     } catch (...) {
       failure = std::current_exception();
     }

@@ -34,8 +34,9 @@ class Dynamics {
    * over threads: every grain goes through work.before() before its forces are computed and
    * through work.after() once its acceleration is final, on the thread that evaluates it.
    * Returns false, having done nothing, if it does not split them (the default); the caller
-   * then does the work itself around accelerations(). Only without auxiliary components.
-   * Throws (as accelerations() does) only after every grain's before().
+   * then does the work itself around accelerations(). work.serial() runs once, on the
+   * calling thread, between the last before() and the first after(). Throws (as
+   * accelerations() does, or what work.serial() throws) only after every grain's before().
    */
   virtual bool accelerationsSplit(double /*t*/, double* /*y*/, double* /*acc*/,
                                   const GrainWork& /*work*/) const {

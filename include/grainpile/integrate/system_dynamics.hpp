@@ -24,7 +24,7 @@ class SystemDynamics final : public Dynamics {
     system_.accelerations(t, y, acc);
   }
   bool accelerationsSplit(double t, double* y, double* acc, const GrainWork& work) const override {
-    return auxCount_ == 0 && system_.accelerationsSplit(t, y, acc, work);
+    return system_.accelerationsSplit(t, y, acc, work);
   }
   void auxRates(double t, const double* y, double* auxDot) const override {
     if (auxRates_) auxRates_(t, y, auxDot);

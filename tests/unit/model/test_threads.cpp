@@ -44,15 +44,26 @@ ModelParams paramsFor(const Case& c, int threads) {
   return p;
 }
 
-/// Verlet for `steps` steps of dt from the pile's initial state, tilted, with drag.
+/// Verlet for `steps` steps of dt from the pile's initial state, tilted, with drag; with
+/// aux, one auxiliary component as the protocol carries the filtered roughness: a low-pass
+/// filter of the mean height of a few grains, dz/dt = (<y> - z) / tau.
 State run(const model::Pile& pile, const ModelParams& p, double dt, long steps,
-          std::size_t* rebuilds = nullptr) {
+          std::size_t* rebuilds = nullptr, bool aux = false) {
   model::System sys(p, pile);
   sys.setTilt(0.4);
   sys.setDragRate(5.0);
-  integrate::SystemDynamics dyn(sys);
+  const std::size_t n = pile.grainCount();
+  integrate::SystemDynamics dyn(sys, aux ? 1 : 0, [n](double, const double* y, double* zDot) {
+    double mean = 0.0;
+    for (std::size_t i = n - 20; i < n; ++i) mean += y[n + i] / 20.0;
+    zDot[0] = (mean - y[4 * n]) / 1e-3;
+  });
   integrate::VerletIntegrator verlet({dt});
   State s = pile.initial;
+  if (aux) {
+    s.auxCount = 1;
+    s.values.push_back(0.0);
+  }
   verlet.advance(dyn, s, double(steps) * dt, nullptr, nullptr);
   if (rebuilds) *rebuilds = sys.neighbourRebuilds();
   return s;
@@ -85,6 +96,16 @@ TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][
     CHECK(two.time == one.time);
     CHECK(two.values == one.values);  // bitwise
   }
+}
+
+TEST_CASE("Two threads carry an auxiliary component bitwise as one thread does", "[model][threads]") {
+  const Case c{ModelType::B, BaseType::ImmobileRow, false, 0.05, true};
+  const model::Pile pile = movingPile(c, 2);
+  const State one = run(pile, paramsFor(c, 1), 2e-6, 2000, nullptr, true);
+  const State two = run(pile, paramsFor(c, 2), 2e-6, 2000, nullptr, true);
+  REQUIRE(one.auxCount == 1);
+  CHECK(one.values.back() != 0.0);  // the filter moved
+  CHECK(two.values == one.values);  // bitwise, the aux component included
 }
 
 TEST_CASE("A blow-up on two threads stops with the one-thread error and the step start",
