@@ -121,6 +121,7 @@ System::System(const ModelParams& params, const Pile& pile)
   }
   const double rMax = *std::max_element(radius_.begin(), radius_.end());
   skin_ = params_.neighbourSkin * sigma_;
+  minFraction_ = std::max(1.0 - params_.maxOverlapFraction, exp6_ ? exp6_->coreFraction() : 0.0);
   neighbours_ = std::make_unique<NeighbourList>(2 * rMax, skin_);
   work_ = std::make_unique<Workspace>();
   uniform_ = std::all_of(radius_.begin(), radius_.end(), [&](double r) { return r == radius_[0]; }) &&
@@ -246,10 +247,26 @@ void slice(const std::vector<std::uint32_t>& list, std::size_t lo, std::size_t h
 
 }  // namespace
 
+void System::splitByIndex() const {
+  Workspace& w = *work_;
+  for (auto& r : w.runs) r.clear();
+  Share a, b;
+  a.hi = b.lo = grainCount() / 2;
+  b.hi = grainCount();
+  w.runs[0].push_back(a);
+  w.runs[1].push_back(b);
+}
+
+void System::syncContactLists() const {
+  if (neighbours_->valid(grainCount()) && work_->builtAt != neighbours_->rebuilds())
+    refreshContactLists(neighbours_->refX(), neighbours_->refY());
+}
+
 void System::splitGrains(const double* x) const {
   // Grains left of the median x to thread 0, the others to thread 1, in runs of consecutive
-  // indices (the pile is numbered layer by layer along x: two runs per layer). Only the few
-  // pairs across the median then join grains of different threads.
+  // indices: one run per thread for a pile numbered along x (pile.order = "x"), two per layer
+  // for one numbered layer by layer. Only the few pairs across the median then join grains
+  // of different threads.
   Workspace& w = *work_;
   const std::size_t n = grainCount();
   std::vector<double> sorted(x, x + n);
@@ -267,14 +284,8 @@ void System::splitGrains(const double* x) const {
     i = end;
   }
   if (w.runs[0].size() > kMaxRuns || w.runs[1].size() > kMaxRuns || w.runs[0].empty() ||
-      w.runs[1].empty()) {
-    for (auto& r : w.runs) r.clear();
-    Share a, b;
-    a.hi = b.lo = n / 2;
-    b.hi = n;
-    w.runs[0].push_back(a);
-    w.runs[1].push_back(b);
-  }
+      w.runs[1].empty())
+    splitByIndex();
   for (auto& runs : w.runs)
     for (Share& r : runs) {
       slice(w.wallGrains, r.lo, r.hi, r.wallLo, r.wallHi);
@@ -414,7 +425,7 @@ int System::pairLoops(const Law& law, const double* y, const Share& s) const {
   d.mass = mass_.data();
   d.baseX = baseX_.data();
   d.baseRadius = baseRadius_;
-  d.minFraction = std::max(1.0 - params_.maxOverlapFraction, exp6_ ? exp6_->coreFraction() : 0.0);
+  d.minFraction = minFraction_;
   // Pairs: forces per pair (the pairs of first grains lo .. hi - 1 are contiguous).
   const std::uint32_t* offsets = neighbours_->offsets();
   const std::size_t from = offsets[s.lo], to = offsets[s.hi];
@@ -441,8 +452,7 @@ void System::throwOverlap(double t, const double* y, int flags) const {
   const std::size_t n = grainCount();
   const double* x = y;
   const double* h = y + n;
-  const double minFraction =
-      std::max(1.0 - params_.maxOverlapFraction, exp6_ ? exp6_->coreFraction() : 0.0);
+  const double minFraction = minFraction_;
   const Workspace& w = *work_;
   if (flags & 1) {
     const std::uint32_t* first = neighbours_->first();
@@ -550,8 +560,8 @@ template <class Law>
 void System::accumulate(const Law& law, double t, const double* y) const {
   const std::size_t n = grainCount();
   neighbours_->update(y, y + n, n);
-  Workspace& w = *work_;
-  if (w.builtAt != neighbours_->rebuilds()) refreshContactLists(neighbours_->refX(), neighbours_->refY());
+  syncContactLists();
+  const Workspace& w = *work_;
   Share all;
   all.hi = n;
   all.wallHi = w.wallGrains.size();
@@ -573,16 +583,8 @@ void System::evaluateSplit(const Law& law, double t, double* y, double* acc,
   const double* vy = y + 3 * n;
   Workspace& w = *work_;
   // The list may have been rebuilt by another call (energies, or accelerations()).
-  if (neighbours_->valid(n) && w.builtAt != neighbours_->rebuilds())
-    refreshContactLists(neighbours_->refX(), neighbours_->refY());
-  if (w.runs[0].empty() && w.runs[1].empty()) {
-    // Before the first build: any split will do for the drift.
-    Share a, b;
-    a.hi = b.lo = n / 2;
-    b.hi = n;
-    w.runs[0].push_back(a);
-    w.runs[1].push_back(b);
-  }
+  syncContactLists();
+  if (w.runs[0].empty() && w.runs[1].empty()) splitByIndex();  // before the first build
   struct alignas(64) Flags {
     long state = 0;  ///< a grain moved beyond skin/2, or the state fails checkState()
     int overlap = 0;  ///< pairLoops() flags
@@ -609,7 +611,7 @@ void System::evaluateSplit(const Law& law, double t, double* y, double* acc,
       if ((flags[0].state | flags[1].state) != 0) {
         checkState(t, y);
         neighbours_->update(x, h, n);
-        if (w.builtAt != neighbours_->rebuilds()) refreshContactLists(neighbours_->refX(), neighbours_->refY());
+        syncContactLists();
       }
       work.serial();
     } catch (...) {

@@ -125,7 +125,11 @@ class System {
   void evaluateSplit(const Law& law, double t, double* y, double* acc, const GrainWork& work) const;
   /// The grains of each thread, in runs of indices, from the positions of the last build.
   void splitGrains(const double* x) const;
+  /// Thread 0 grains [0, N/2), thread 1 the rest.
+  void splitByIndex() const;
   void refreshContactLists(const double* x, const double* h) const;
+  /// refreshContactLists() if the neighbour list was (re)built since the last refresh.
+  void syncContactLists() const;
   template <class Law> double elasticEnergy(const Law& law, const double* y) const;
   void checkState(double t, const double* y) const;
 
@@ -141,6 +145,8 @@ class System {
   // are constants of the force loop.
   bool uniform_ = false;
   double skin_ = 0.0;
+  /// A touching pair closer than this fraction of its contact distance is a blow-up.
+  double minFraction_ = 0.0;
   std::unique_ptr<Workspace> work_;  ///< per-pair scratch and contact candidate lists
   std::unique_ptr<detail::HelperThread> helper_;  ///< the second thread (numerics.threads = 2)
   /// Two threads or one, chosen by timing both now and then (the results are the same
