@@ -68,24 +68,29 @@ target_link_libraries(grainpile
 find_package(Threads REQUIRED)
 target_link_libraries(grainpile PRIVATE Threads::Threads)
 
-file(GLOB GRAINPILE_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.cpp)
-if(GRAINPILE_APP_SOURCES)
-  add_executable(grainpile_app ${GRAINPILE_APP_SOURCES})
-  set_target_properties(grainpile_app PROPERTIES OUTPUT_NAME grainpile)
-  target_link_libraries(grainpile_app PRIVATE grainpile toml11::toml11
-    nlohmann_json::nlohmann_json CLI11::CLI11)
-  # `grainpile plot` finds validation/plot_run.py in the source tree.
-  target_compile_definitions(grainpile_app PRIVATE GRAINPILE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  target_compile_definitions(grainpile_app PRIVATE
-    GRAINPILE_ENSEMBLE_PLOT_SCRIPT="${CMAKE_SOURCE_DIR}/validation/plot_ensemble.py")
-  if(MPI_C_FOUND)
-    target_link_libraries(grainpile_app PRIVATE MPI::MPI_C)
-    target_compile_definitions(grainpile_app PRIVATE GRAINPILE_WITH_MPI)
-    message(STATUS "grainpile ensemble: MPI support (MPI ${MPI_C_VERSION})")
-  else()
-    message(STATUS "grainpile ensemble: no MPI support (MPI not found or GRAINPILE_MPI=OFF)")
-  endif()
+# The command's pieces (configuration, subcommands, run-directory I/O) are a library of their
+# own, so that tests/unit/apps can test what apps/ decides; grainpile.cpp is only main().
+file(GLOB GRAINPILE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.cpp)
+list(REMOVE_ITEM GRAINPILE_CLI_SOURCES ${CMAKE_SOURCE_DIR}/apps/grainpile.cpp)
+add_library(grainpile_cli STATIC ${GRAINPILE_CLI_SOURCES})
+target_include_directories(grainpile_cli PUBLIC ${CMAKE_SOURCE_DIR}/apps)
+target_link_libraries(grainpile_cli PUBLIC grainpile toml11::toml11
+  nlohmann_json::nlohmann_json CLI11::CLI11)
+# `grainpile plot` finds validation/plot_run.py in the source tree.
+target_compile_definitions(grainpile_cli PRIVATE GRAINPILE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(grainpile_cli PRIVATE
+  GRAINPILE_ENSEMBLE_PLOT_SCRIPT="${CMAKE_SOURCE_DIR}/validation/plot_ensemble.py")
+if(MPI_C_FOUND)
+  target_link_libraries(grainpile_cli PUBLIC MPI::MPI_C)
+  target_compile_definitions(grainpile_cli PUBLIC GRAINPILE_WITH_MPI)
+  message(STATUS "grainpile ensemble: MPI support (MPI ${MPI_C_VERSION})")
+else()
+  message(STATUS "grainpile ensemble: no MPI support (MPI not found or GRAINPILE_MPI=OFF)")
 endif()
+
+add_executable(grainpile_app ${CMAKE_SOURCE_DIR}/apps/grainpile.cpp)
+set_target_properties(grainpile_app PROPERTIES OUTPUT_NAME grainpile)
+target_link_libraries(grainpile_app PRIVATE grainpile_cli)
 
 if(GRAINPILE_FUZZ)
   add_subdirectory(fuzz)

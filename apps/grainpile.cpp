@@ -12,13 +12,6 @@
 #include "grainpile/version.hpp"
 #include "run_command.hpp"
 
-namespace grainpile::app {
-int& exitCodeStorage() {
-  static int code = 0;
-  return code;
-}
-}  // namespace grainpile::app
-
 int main(int argc, char** argv) {
   CLI::App app{"grainpile: avalanche dynamics in tilted two-dimensional grain piles"};
   app.set_version_flag("--version", std::string(grainpile::kVersion) + " (" + grainpile::kGitRevision + ")");

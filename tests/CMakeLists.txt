@@ -3,7 +3,9 @@ include(Catch)
 
 file(GLOB_RECURSE GRAINPILE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(grainpile_tests ${GRAINPILE_TEST_SOURCES})
-target_link_libraries(grainpile_tests PRIVATE grainpile Catch2::Catch2WithMain SUNDIALS::nvecserial)
+# unit/apps/ tests what the command decides (configuration, presets, run directories).
+target_link_libraries(grainpile_tests PRIVATE grainpile grainpile_cli Catch2::Catch2WithMain
+  SUNDIALS::nvecserial)
 # The project's N_Vector operations (src/integrate/vector_ops.hpp) are tested directly.
 target_include_directories(grainpile_tests PRIVATE ${CMAKE_SOURCE_DIR}/src)
 # -w NoTests: a discovered name that matches no test case fails instead of passing empty.
