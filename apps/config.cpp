@@ -399,14 +399,14 @@ RunConfig readAll(Reader& r) {
   // Observables and events.
   c.observe.sampleInterval = r.number("observe.sample_interval", 0.0125, "s", "D(s) sample grid (the paper's tau0)");
   const std::string disp = r.choice("observe.displacement", "net", {"net", "path"}, "s: net displacement |r(t) - r(t0)| or path length");
-  c.observe.displacement = disp == "net" ? protocol::DisplacementMode::Net : protocol::DisplacementMode::PathLength;
+  c.observe.displacement = disp == "net" ? observe::DisplacementMode::Net : observe::DisplacementMode::PathLength;
   c.observe.pathResolution = r.number("observe.path_resolution", 0.0, "s", "path-length sampling interval (0: the sample grid)");
   const std::string surf = r.choice("observe.surface", "auto", {"auto", "lattice", "geometric"}, "surface rule: lattice top row, geometric (uncovered grains), auto = lattice for the perfect lattice");
-  c.observe.surface = surf == "auto" ? protocol::SurfaceChoice::Auto : surf == "lattice" ? protocol::SurfaceChoice::Lattice : protocol::SurfaceChoice::Geometric;
+  c.observe.surface = surf == "auto" ? std::optional<observe::SurfaceRule>() : surf == "lattice" ? observe::SurfaceRule::Lattice : observe::SurfaceRule::Geometric;
   c.observe.roughnessWindow = r.number("observe.roughness_window", 0.0125, "s", "Delta of Eq. 6-7");
   c.observe.roughnessSnapshots = int(r.integer("observe.roughness_snapshots", 10, "", "snapshots per window in Eq. 6-7"));
   const std::string sig = r.choice("events.roughness", "top_layer", {"top_layer", "eq6"}, "signal of the t_W detector: top-layer width, or one-snapshot Eq. 6");
-  c.observe.roughnessSignal = sig == "top_layer" ? protocol::RoughnessSignal::TopLayerWidth : protocol::RoughnessSignal::Eq6;
+  c.observe.roughnessSignal = sig == "top_layer" ? protocol::RoughnessSignal::SurfaceWidth : protocol::RoughnessSignal::Eq6;
   c.observe.filterTime = r.number("events.filter_time", 0.005, "s", "time constant of the filtered roughness");
   c.observe.onsetDistance = r.number("events.onset_distance", 1.0, "sigma", "onset: downslope displacement to pass");
   c.observe.onsetQuantile = r.number("events.onset_quantile", 0.5, "in (0, 1)", "onset: fraction of surface grains that must pass it (0.5: the median)");

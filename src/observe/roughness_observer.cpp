@@ -8,9 +8,9 @@
 
 namespace grainpile::observe {
 
-double topLayerWidth(const double* y, std::size_t grainCount,
+double surfaceWidth(const double* y, std::size_t grainCount,
                      const std::vector<std::size_t>& surface) {
-  if (surface.empty()) throw ConfigError("top-layer width needs at least one surface grain");
+  if (surface.empty()) throw ConfigError("surface width needs at least one surface grain");
   const double* h = y + grainCount;
   double mean = 0.0;
   for (std::size_t i : surface) mean += h[i];
@@ -91,7 +91,7 @@ void RoughnessObserver::observe(const State& sampled) {
   row.time = t;
   row.roughness = stored_ >= k ? windowedRoughness(ring_.data(), k, nTop)
                                : std::numeric_limits<double>::quiet_NaN();
-  row.topLayerWidth = topLayerWidth(sampled.data(), grainCount_, sets_.surface);
+  row.surfaceWidth = surfaceWidth(sampled.data(), grainCount_, sets_.surface);
   samples_.push_back(row);
   grid_.advance();
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "grainpile/core/error.hpp"
 #include "grainpile/observe/roughness_observer.hpp"
@@ -25,16 +26,63 @@ double OnsetCriterion::operator()(const double* y) const {
   return scratch_[rank_] - distance_;
 }
 
-FilteredRoughness::FilteredRoughness(std::vector<std::size_t> grains, std::size_t grainCount, Signal signal,
-                                     double filterTime)
-    : grains_(std::move(grains)), grainCount_(grainCount), signal_(signal), filterTime_(filterTime) {
+FilteredRoughness::FilteredRoughness(const observe::SurfaceSets& sets, std::size_t grainCount,
+                                     RoughnessSignal signal, double filterTime)
+    : grains_(signal == RoughnessSignal::SurfaceWidth ? sets.surface : sets.topLayers),
+      grainCount_(grainCount),
+      signal_(signal),
+      filterTime_(filterTime) {
   if (grains_.empty()) throw ConfigError("filtered roughness: no grains to measure");
   requireParam(filterTime > 0, "events.filter_time", filterTime, "> 0 s");
 }
 
 double FilteredRoughness::signal(const double* y) const {
-  return signal_ == Signal::TopLayerWidth ? observe::topLayerWidth(y, grainCount_, grains_)
-                                          : observe::singleSnapshotRoughness(y, grainCount_, grains_);
+  return signal_ == RoughnessSignal::SurfaceWidth ? observe::surfaceWidth(y, grainCount_, grains_)
+                                                 : observe::singleSnapshotRoughness(y, grainCount_, grains_);
+}
+
+namespace {
+constexpr TiltEvent kTiltEvents[] = {TiltEvent::Onset, TiltEvent::RoughnessMinimum};
+}  // namespace
+
+const char* eventName(TiltEvent event) {
+  switch (event) {
+    case TiltEvent::Onset: return "onset";
+    case TiltEvent::RoughnessMinimum: return "roughness_minimum";
+  }
+  return "";
+}
+
+integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered) {
+  integrate::EventDetector events;
+  events.add({eventName(TiltEvent::Onset), +1, true, [&onset](double, const double* y) { return onset(y); }});
+  events.add({eventName(TiltEvent::RoughnessMinimum), +1, true,
+              [&filtered](double, const double* y) { return filtered.minimumFunction(y); }});
+  return events;
+}
+
+EventRoutes::EventRoutes(const integrate::EventDetector& events) {
+  std::string known;
+  for (TiltEvent kind : kTiltEvents) known += std::string(known.empty() ? "" : ", ") + eventName(kind);
+  for (const integrate::EventFunction& f : events.functions()) {
+    const auto* kind = std::find_if(std::begin(kTiltEvents), std::end(kTiltEvents),
+                                    [&](TiltEvent k) { return f.name == eventName(k); });
+    if (kind == std::end(kTiltEvents))
+      throw ConfigError("event function \"" + f.name + "\" is not a tilt event (known: " + known + ")");
+    if (std::find(byIndex_.begin(), byIndex_.end(), *kind) != byIndex_.end())
+      throw ConfigError("event function \"" + f.name + "\" appears twice");
+    byIndex_.push_back(*kind);
+  }
+  for (TiltEvent kind : kTiltEvents)
+    if (std::find(byIndex_.begin(), byIndex_.end(), kind) == byIndex_.end())
+      throw ConfigError(std::string("the tilt events need a function named \"") + eventName(kind) + "\"");
+}
+
+TiltEvent EventRoutes::operator()(const integrate::Event& e) const {
+  if (e.index >= byIndex_.size())
+    throw Error("event index " + std::to_string(e.index) + " is not a function of the detector (it has " +
+                std::to_string(byIndex_.size()) + ")");
+  return byIndex_[e.index];
 }
 
 }  // namespace grainpile::protocol

@@ -120,10 +120,8 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
   observe_.validate();
   system_ = std::make_unique<model::System>(modelParams_, pile_);
   integrator_ = makeIntegrator(integratorParams_);
-  rule_ = observe_.surface == SurfaceChoice::Lattice     ? observe::SurfaceRule::Lattice
-          : observe_.surface == SurfaceChoice::Geometric ? observe::SurfaceRule::Geometric
-          : pile_.perfectLattice                         ? observe::SurfaceRule::Lattice
-                                                         : observe::SurfaceRule::Geometric;
+  rule_ = observe_.surface.value_or(pile_.perfectLattice ? observe::SurfaceRule::Lattice
+                                                         : observe::SurfaceRule::Geometric);
   if (rule_ == observe::SurfaceRule::Lattice &&
       std::any_of(pile_.layer.begin(), pile_.layer.end(), [](int l) { return l < 0; }))
     throw ConfigError("observe.surface = \"lattice\" needs a pile built as a lattice (an initial-state file has no layers); use \"geometric\"");
@@ -185,8 +183,7 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   system_->setDragRate(modelParams_.settlingDragRate);
   integrate::SystemDynamics dynamics(*system_);
   restartIntegrator();
-  const double sigma = 2 * modelParams_.grain.radius;
-  if (ps.chunks == 0) ps.energyBudget = energyBudget(*system_, ps.state.data(), sigma);
+  if (ps.chunks == 0) ps.energyBudget = energyBudget(*system_, ps.state.data(), grainDiameter());
   const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
   State& state = ps.state;
   const double dt = protocol_.checkInterval;
@@ -224,152 +221,219 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   return !sink.stopRequested();
 }
 
+/// The machinery of the tilt in progress, built from its TiltProgress (sets, start state):
+/// the filtered roughness and its ODE, the two events, the observers, and what of their rows
+/// the sink has received.
+struct TiltProtocol::TiltRun {
+  TiltRun(const TiltProtocol& protocol, const TiltProgress& tp, double tiltAngle,
+          std::chrono::steady_clock::time_point started);
+  TiltRun(const TiltRun&) = delete;
+  TiltRun& operator=(const TiltRun&) = delete;
+
+  double tiltDeg;
+  std::chrono::steady_clock::time_point start;  ///< of this session's part of the tilt
+  double wallBase;                              ///< wall time of the tilt's earlier sessions [s]
+  FilteredRoughness filtered;
+  integrate::SystemDynamics dynamics;  ///< the System plus dz/dt of the filtered roughness
+  OnsetCriterion onset;
+  integrate::EventDetector events;
+  EventRoutes routes;
+  observe::DisplacementObserver displacement;
+  observe::RoughnessObserver roughness;
+  observe::CompositeObserver observers;
+  double arrestKinetic;  ///< kinetic energy of arrest [J]
+  std::size_t deliveredDisplacements = 0, deliveredRoughness = 0;
+};
+
+namespace {
+
+observe::DisplacementSettings displacementSettings(const ObserveParams& observe, double lastTime) {
+  observe::DisplacementSettings settings;
+  settings.interval = observe.sampleInterval;
+  settings.lastTime = lastTime;
+  settings.mode = observe.displacement;
+  settings.pathResolution = observe.pathResolution;
+  return settings;
+}
+
+observe::RoughnessSettings roughnessSettings(const ObserveParams& observe, double lastTime) {
+  observe::RoughnessSettings settings;
+  settings.snapshotCount = std::size_t(observe.roughnessSnapshots);
+  settings.window = observe.roughnessWindow;
+  settings.lastTime = lastTime;
+  return settings;
+}
+
+}  // namespace
+
+TiltProtocol::TiltRun::TiltRun(const TiltProtocol& protocol, const TiltProgress& tp, double tiltAngle,
+                               std::chrono::steady_clock::time_point started)
+    : tiltDeg(tiltAngle),
+      start(started),
+      wallBase(tp.result.wallSeconds),
+      filtered(tp.sets, protocol.system_->grainCount(), protocol.observe_.roughnessSignal,
+               protocol.observe_.filterTime),
+      dynamics(*protocol.system_, 1, [this](double, const double* y, double* zDot) { zDot[0] = filtered.rate(y); }),
+      onset(tp.sets.surface, tp.start, protocol.observe_.onsetDistance * protocol.grainDiameter(),
+            protocol.observe_.onsetQuantile),
+      events(tiltEvents(onset, filtered)),
+      routes(events),
+      displacement(tp.sets.surface, tp.start, displacementSettings(protocol.observe_, protocol.protocol_.tiltDuration)),
+      roughness(tp.sets, tp.start, roughnessSettings(protocol.observe_, protocol.protocol_.tiltDuration)),
+      observers({&displacement, &roughness}),
+      arrestKinetic(arrestEnergy(*protocol.system_, protocol.protocol_.arrestSpeed)) {}
+
 bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
-  const bool fresh = ps.stage == Stage::BetweenTilts;
-  const std::uint64_t number = ps.completedTilts + 1;
-  const double tiltDeg = protocol_.tiltStartDeg + double(number) * protocol_.tiltStepDeg;
   const auto start = std::chrono::steady_clock::now();
+  const bool fresh = ps.stage == Stage::BetweenTilts;
+  beginTilt(ps, sink, fresh);
+  TiltRun run(*this, ps.tilt, tiltAngleDeg(ps.completedTilts + 1), start);
+  if (fresh) {
+    setTiltReferences(run, ps);
+  } else {
+    run.displacement.restore(ps.tilt.displacement);
+    run.roughness.restore(ps.tilt.roughness);
+  }
+  while (ps.state.time < ps.tilt.tEnd) {
+    const integrate::AdvanceResult r = advanceChunk(run, ps);
+    handleEvents(run, ps, sink, r.events);
+    if (r.reason == integrate::StopReason::Event) continue;  // resume the same chunk
+    ++ps.chunks;
+    const double kinetic = reportChunk(run, ps, sink);
+    if (tiltArrested(run, ps, kinetic)) {
+      ps.tilt.result.arrested = true;
+      break;
+    }
+    if (!checkpointIfDue(run, ps, sink)) return false;
+  }
+  return finishTilt(run, ps, sink);
+}
+
+double TiltProtocol::tiltAngleDeg(std::uint64_t number) const {
+  return protocol_.tiltStartDeg + double(number) * protocol_.tiltStepDeg;
+}
+
+void TiltProtocol::beginTilt(ProtocolState& ps, ProtocolSink& sink, bool fresh) {
+  const double tiltDeg = tiltAngleDeg(ps.completedTilts + 1);
   system_->setTilt(tiltDeg * kDeg);
   system_->setDragRate(0.0);
   restartIntegrator();
-
-  const std::size_t n = system_->grainCount();
-  const double sigma = 2 * modelParams_.grain.radius;
+  if (!fresh) return;
   TiltProgress& tp = ps.tilt;
-  if (fresh) {
-    tp = TiltProgress{};
-    tp.start = ps.state;
-    tp.start.time = 0.0;
-    tp.sets = observe::selectSurface(tp.start, pile_.layer, sigma, rule_);
-    tp.tEnd = protocol_.tiltDuration;
-    tp.result.tiltDeg = tiltDeg;
-    tp.result.surfaceRule = rule_;
-    tp.result.surfaceGrains = tp.sets.surface.size();
-    tp.result.topLayerGrains = tp.sets.topLayers.size();
-    ps.stage = Stage::InTilt;
-    ps.chunks = 0;
-    sink.onTiltStart(tiltDeg, tp.start, tp.sets);
-  }
-  const observe::SurfaceSets& sets = tp.sets;
-  TiltResult& result = tp.result;
-  const double wallBase = result.wallSeconds;
+  tp = TiltProgress{};
+  tp.start = ps.state;
+  tp.start.time = 0.0;
+  tp.sets = observe::selectSurface(tp.start, pile_.layer, grainDiameter(), rule_);
+  tp.tEnd = protocol_.tiltDuration;
+  tp.result.tiltDeg = tiltDeg;
+  tp.result.surfaceRule = rule_;
+  tp.result.surfaceGrains = tp.sets.surface.size();
+  tp.result.topLayerGrains = tp.sets.topLayers.size();
+  ps.stage = Stage::InTilt;
+  ps.chunks = 0;
+  sink.onTiltStart(tiltDeg, tp.start, tp.sets);
+}
 
-  // The filtered roughness z as the aux component, and the two events.
-  const FilteredRoughness filtered(
-      observe_.roughnessSignal == RoughnessSignal::TopLayerWidth ? sets.surface : sets.topLayers, n,
-      observe_.roughnessSignal == RoughnessSignal::TopLayerWidth ? FilteredRoughness::Signal::TopLayerWidth
-                                                                 : FilteredRoughness::Signal::Eq6,
-      observe_.filterTime);
-  integrate::SystemDynamics dynamics(*system_, 1, [&](double, const double* y, double* zDot) {
-    zDot[0] = filtered.rate(y);
-  });
-  if (fresh) {
-    ps.state = withAux(tp.start, filtered.signal(tp.start.data()));
-    ps.energyBudget = energyBudget(*system_, ps.state.data(), sigma);
-  }
-  State& state = ps.state;
-  const OnsetCriterion onset(sets.surface, tp.start, observe_.onsetDistance * sigma, observe_.onsetQuantile);
-  integrate::EventDetector events;
-  events.add({"onset", +1, true, [&](double, const double* y) { return onset(y); }});
-  events.add({"roughness_minimum", +1, true,
-              [&](double, const double* y) { return filtered.minimumFunction(y); }});
+void TiltProtocol::setTiltReferences(const TiltRun& run, ProtocolState& ps) const {
+  ps.state = withAux(ps.tilt.start, run.filtered.signal(ps.tilt.start.data()));
+  ps.energyBudget = energyBudget(*system_, ps.state.data(), grainDiameter());
+}
 
-  observe::DisplacementSettings displacementSettings;
-  displacementSettings.interval = observe_.sampleInterval;
-  displacementSettings.lastTime = protocol_.tiltDuration;
-  displacementSettings.mode = observe_.displacement == DisplacementMode::Net
-                                  ? observe::DisplacementMode::Net
-                                  : observe::DisplacementMode::PathLength;
-  displacementSettings.pathResolution = observe_.pathResolution;
-  observe::DisplacementObserver displacement(sets.surface, tp.start, displacementSettings);
-  observe::RoughnessSettings roughnessSettings;
-  roughnessSettings.snapshotCount = std::size_t(observe_.roughnessSnapshots);
-  roughnessSettings.window = observe_.roughnessWindow;
-  roughnessSettings.lastTime = protocol_.tiltDuration;
-  observe::RoughnessObserver roughness(sets, tp.start, roughnessSettings);
-  if (!fresh) {
-    displacement.restore(tp.displacement);
-    roughness.restore(tp.roughness);
-  }
-  observe::CompositeObserver observers({&displacement, &roughness});
+integrate::AdvanceResult TiltProtocol::advanceChunk(TiltRun& run, ProtocolState& ps) {
+  const double tNext = std::min(ps.tilt.tEnd, double(ps.chunks + 1) * protocol_.checkInterval);
+  integrate::AdvanceResult r = integrator_->advance(run.dynamics, ps.state, tNext, &run.events, &run.observers);
+  addWork(ps.tilt.result.work, r.work);
+  return r;
+}
 
-  const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
-  std::size_t deliveredDisplacements = 0, deliveredRoughness = 0;
-  auto deliver = [&]() {
-    const auto& samples = displacement.samples();
-    for (; deliveredDisplacements < samples.size(); ++deliveredDisplacements)
-      sink.onDisplacements(tiltDeg, samples[deliveredDisplacements].time, "grid", sets.surface,
-                           samples[deliveredDisplacements].s);
-    const auto& rows = roughness.samples();
-    for (; deliveredRoughness < rows.size(); ++deliveredRoughness)
-      sink.onRoughness(tiltDeg, rows[deliveredRoughness].time, rows[deliveredRoughness].roughness,
-                       rows[deliveredRoughness].topLayerWidth);
-  };
-
-  const double dt = protocol_.checkInterval;
-  const std::uint64_t every = protocol_.chunksPerCheckpoint();
-  while (state.time < tp.tEnd) {
-    const double tNext = std::min(tp.tEnd, double(ps.chunks + 1) * dt);
-    const auto r = integrator_->advance(dynamics, state, tNext, &events, &observers);
-    addWork(result.work, r.work);
-    for (const integrate::Event& e : r.events) {
-      if (e.index == 1) {
+void TiltProtocol::handleEvents(TiltRun& run, ProtocolState& ps, ProtocolSink& sink,
+                                const std::vector<integrate::Event>& events) {
+  TiltResult& result = ps.tilt.result;
+  for (const integrate::Event& e : events) {
+    switch (run.routes(e)) {
+      case TiltEvent::RoughnessMinimum: {
         // Stopping events leave the state at the crossing: z there is the minimum's value.
         result.roughnessMinima.push_back(e.time);
-        const double z = state.aux()[0];
+        const double z = ps.state.aux()[0];
         if (!result.hasRoughnessMinimum || z < result.roughnessMinimumValue) {
           result.hasRoughnessMinimum = true;
           result.roughnessMinimumTime = e.time;
           result.roughnessMinimumValue = z;
         }
-      } else if (e.index == 0 && !result.onset) {
+        break;
+      }
+      case TiltEvent::Onset:
+        if (result.onset) break;  // the first onset counts
         result.onset = true;
         result.onsetTime = e.time;
-        tp.tEnd = std::min(protocol_.tiltDuration, e.time + protocol_.postOnsetTime);
-        sink.onDisplacements(tiltDeg, e.time, "onset", sets.surface, displacement.current(state));
-        sink.onOnset(tiltDeg, state);
-      }
-    }
-    if (r.reason == integrate::StopReason::Event) continue;  // resume the same chunk
-    ++ps.chunks;
-    deliver();
-    checkEnergy(state.time, state.data(), ps.energyBudget);
-    const double kinetic = system_->kineticEnergy(state.data());
-    sink.onEnergy(tiltDeg, state.time, kinetic, system_->potentialEnergy(state.data()),
-                  state.aux()[0]);
-    sink.onProgress(tiltDeg, state.time, tp.tEnd);
-    if (!result.onset && state.time >= protocol_.minTiltDuration && kinetic < arrestKinetic) {
-      result.arrested = true;
-      break;
-    }
-    const bool stop = sink.stopRequested();
-    const bool position = every > 0 && ps.chunks % every == 0 && state.time < tp.tEnd;
-    if (stop || position) {
-      tp.displacement = displacement.progress();
-      tp.roughness = roughness.progress();
-      result.wallSeconds = wallBase + seconds(start);
-      if (!checkpointInStage(ps, sink, stop)) return false;
+        ps.tilt.tEnd = std::min(protocol_.tiltDuration, e.time + protocol_.postOnsetTime);
+        sink.onDisplacements(run.tiltDeg, e.time, "onset", ps.tilt.sets.surface, run.displacement.current(ps.state));
+        sink.onOnset(run.tiltDeg, ps.state);
+        break;
     }
   }
-  deliver();
-  result.duration = state.time;
-  sink.onDisplacements(tiltDeg, state.time, "end", sets.surface, displacement.current(state));
-  result.finalKineticEnergy = system_->kineticEnergy(state.data());
-  ps.state = withoutAux(state);
-  result.wallSeconds = wallBase + seconds(start);
+}
+
+void TiltProtocol::deliverRows(TiltRun& run, ProtocolSink& sink) const {
+  const auto& samples = run.displacement.samples();
+  for (; run.deliveredDisplacements < samples.size(); ++run.deliveredDisplacements) {
+    const observe::DisplacementSample& row = samples[run.deliveredDisplacements];
+    sink.onDisplacements(run.tiltDeg, row.time, "grid", run.displacement.tracked(), row.s);
+  }
+  const auto& rows = run.roughness.samples();
+  for (; run.deliveredRoughness < rows.size(); ++run.deliveredRoughness) {
+    const observe::RoughnessSample& row = rows[run.deliveredRoughness];
+    sink.onRoughness(run.tiltDeg, row.time, row.roughness, row.surfaceWidth);
+  }
+}
+
+double TiltProtocol::reportChunk(TiltRun& run, ProtocolState& ps, ProtocolSink& sink) const {
+  const State& state = ps.state;
+  deliverRows(run, sink);
+  checkEnergy(state.time, state.data(), ps.energyBudget);
+  const double kinetic = system_->kineticEnergy(state.data());
+  sink.onEnergy(run.tiltDeg, state.time, kinetic, system_->potentialEnergy(state.data()), state.aux()[0]);
+  sink.onProgress(run.tiltDeg, state.time, ps.tilt.tEnd);
+  return kinetic;
+}
+
+bool TiltProtocol::tiltArrested(const TiltRun& run, const ProtocolState& ps, double kinetic) const {
+  return !ps.tilt.result.onset && ps.state.time >= protocol_.minTiltDuration && kinetic < run.arrestKinetic;
+}
+
+bool TiltProtocol::checkpointIfDue(TiltRun& run, ProtocolState& ps, ProtocolSink& sink) {
+  const std::uint64_t every = protocol_.chunksPerCheckpoint();
+  const bool stop = sink.stopRequested();
+  const bool position = every > 0 && ps.chunks % every == 0 && ps.state.time < ps.tilt.tEnd;
+  if (!stop && !position) return true;
+  ps.tilt.displacement = run.displacement.progress();
+  ps.tilt.roughness = run.roughness.progress();
+  ps.tilt.result.wallSeconds = run.wallBase + seconds(run.start);
+  return checkpointInStage(ps, sink, stop);
+}
+
+bool TiltProtocol::finishTilt(TiltRun& run, ProtocolState& ps, ProtocolSink& sink) {
+  TiltResult& result = ps.tilt.result;
+  deliverRows(run, sink);
+  result.duration = ps.state.time;
+  sink.onDisplacements(run.tiltDeg, ps.state.time, "end", ps.tilt.sets.surface, run.displacement.current(ps.state));
+  result.finalKineticEnergy = system_->kineticEnergy(ps.state.data());
+  ps.state = withoutAux(ps.state);
+  result.wallSeconds = run.wallBase + seconds(run.start);
   sink.onTiltEnd(result, ps.state);
 
+  const std::uint64_t number = ps.completedTilts + 1;
   ps.result.tilts.push_back(result);
   addWork(ps.result.work, result.work);
   ps.completedTilts = number;
   if (result.onset) {
     ps.result.avalanche = true;
-    ps.result.avalancheTiltDeg = tiltDeg;
+    ps.result.avalancheTiltDeg = run.tiltDeg;
     ps.result.avalancheTime = result.onsetTime;
   }
   ps.stage = result.onset || number >= tiltCount() ? Stage::Finished : Stage::BetweenTilts;
   ps.chunks = 0;
-  tp = TiltProgress{};
+  ps.tilt = TiltProgress{};
   ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
   sink.onCheckpoint(ps, ProtocolSink::CheckpointReason::StageEnd);
   return !sink.stopRequested();

@@ -1,6 +1,6 @@
 #pragma once
 /**
- * Surface roughness (PHYSICS.md "Observables"; the paper's Eq. 6-7).
+ * Surface roughness (docs/physics.md "Observables"; the paper's Eq. 6-7).
  *
  * Heights h are box-frame y [m] (above the base-row centres). Over the N' grains of the top
  * three layers and K snapshots k = 1..K of the window (t - Delta, t]:
@@ -15,7 +15,8 @@
  * lattice of three equal layers has W = (2/3) N' b, and the paper's 298/300/298 top layers
  * have W = 596 b (the middle layer lies exactly at <h>).
  *
- * Also the instantaneous width of the top layer, over the surface grains S:
+ * Also the surface width, the instantaneous width of the surface set S (SurfaceSets::surface,
+ * the top row on a lattice; not the top three layers of Eq. 6-7):
  *
  *   w(t) = sqrt( (1/|S|) sum_{i in S} (h_i - hbar)^2 ),   hbar = mean of h over S   [m]
  *
@@ -38,19 +39,19 @@
 namespace grainpile::observe {
 
 /**
- * Width of the top layer, w = sqrt(mean over S of (h - mean h)^2) [m]. O(|S|), no allocation.
+ * Surface width, w = sqrt(mean over S of (h - mean h)^2) [m]. O(|S|), no allocation.
  * @param y the flat ODE state in State's layout (heights are y[grainCount + i]), not the
  *   heights block alone
  * @param grainCount N of that state
  * @param surface the surface grains S, indices < grainCount
  * @throws ConfigError if surface is empty
  */
-double topLayerWidth(const double* y, std::size_t grainCount,
+double surfaceWidth(const double* y, std::size_t grainCount,
                      const std::vector<std::size_t>& surface);
 
 /**
  * Eq. 6 with one snapshot: sum over the top-layer grains of |h_i - mean h| [m]. O(N'), no
- * allocation. Same layout of y as topLayerWidth.
+ * allocation. Same layout of y as surfaceWidth.
  * @throws ConfigError if topLayers is empty
  */
 double singleSnapshotRoughness(const double* y, std::size_t grainCount,
@@ -68,7 +69,7 @@ double windowedRoughness(const double* heights, std::size_t snapshotCount,
 struct RoughnessSample {
   double time = 0.0;           ///< t [s]
   double roughness = 0.0;      ///< W(t) of Eq. 6-7 [m]; NaN until K snapshots exist
-  double topLayerWidth = 0.0;  ///< w(t), instantaneous [m]
+  double surfaceWidth = 0.0;   ///< w(t), the surface width, instantaneous [m]
 };
 
 struct RoughnessSettings {

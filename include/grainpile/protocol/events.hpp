@@ -12,14 +12,25 @@
  * Roughness minimum: a filtered roughness z, carried as the aux component y[4N], obeys
  *   dz/dt = (R(y) - z) / tau_f,
  * so z is R smoothed over tau_f. z has a minimum where dz/dt crosses zero upward, i.e. where
- * g(y) = R(y) - z crosses zero upward. R is the top-layer width or the one-snapshot Eq. 6.
+ * g(y) = R(y) - z crosses zero upward. R is the surface width of the surface grains or
+ * Eq. 6 from one snapshot of the top three layers (observe/roughness_observer.hpp).
+ *
+ * Both are watched as named functions of one EventDetector ("onset", "roughness_minimum"),
+ * upward crossings, each stopping advance() at its crossing. The protocol tells the events
+ * of an advance() apart by those names (EventRoutes), never by the order of the functions.
  */
 #include <cstddef>
 #include <vector>
 
 #include "grainpile/core/state.hpp"
+#include "grainpile/integrate/event_detector.hpp"
+#include "grainpile/observe/surface.hpp"
 
 namespace grainpile::protocol {
+
+/// R(y) of the filtered roughness: the surface width over SurfaceSets::surface, or Eq. 6
+/// from one snapshot over SurfaceSets::topLayers.
+enum class RoughnessSignal { SurfaceWidth, Eq6 };
 
 class OnsetCriterion {
  public:
@@ -39,10 +50,12 @@ class OnsetCriterion {
 
 class FilteredRoughness {
  public:
-  enum class Signal { TopLayerWidth, Eq6 };
-  /// @param grains the surface grains (TopLayerWidth) or the top three layers (Eq6)
+  /// @param sets the grains: surface for SurfaceWidth, topLayers for Eq6
+  /// @param grainCount N of the states y
   /// @param filterTime tau_f [s]
-  FilteredRoughness(std::vector<std::size_t> grains, std::size_t grainCount, Signal signal, double filterTime);
+  /// @throws ConfigError if the set the signal reads is empty or filterTime is not > 0
+  FilteredRoughness(const observe::SurfaceSets& sets, std::size_t grainCount, RoughnessSignal signal,
+                    double filterTime);
   /// R(y) [m]
   double signal(const double* y) const;
   /// dz/dt for the state y, z = y[4N].
@@ -53,8 +66,34 @@ class FilteredRoughness {
  private:
   std::vector<std::size_t> grains_;
   std::size_t grainCount_;
-  Signal signal_;
+  RoughnessSignal signal_;
   double filterTime_;
+};
+
+/// The events of a tilt.
+enum class TiltEvent { Onset, RoughnessMinimum };
+
+/// The name of the event's function in an EventDetector: "onset", "roughness_minimum".
+const char* eventName(TiltEvent event);
+
+/**
+ * The detector of a tilt: onset and roughness minimum, upward crossings, each stopping
+ * advance(). The functions refer to onset and filtered, which must outlive the detector.
+ */
+integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered);
+
+/// Which TiltEvent each function of an EventDetector is, looked up once by name.
+class EventRoutes {
+ public:
+  /// @throws ConfigError if a function's name is not a TiltEvent's, or a TiltEvent has no
+  ///   function or more than one
+  explicit EventRoutes(const integrate::EventDetector& events);
+  /// The event whose function located e. @throws Error if e.index is not a function of the
+  ///   detector the routes were built from
+  TiltEvent operator()(const integrate::Event& e) const;
+
+ private:
+  std::vector<TiltEvent> byIndex_;
 };
 
 }  // namespace grainpile::protocol

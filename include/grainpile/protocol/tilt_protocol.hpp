@@ -1,6 +1,6 @@
 #pragma once
 /**
- * The paper's tilt protocol (PHYSICS.md "Tilt", "Events"):
+ * The paper's tilt protocol (docs/physics.md "Tilt", "Events"):
  *   1. settle the prepared pile at Theta_0 under gravity (with the optional settling drag)
  *      until motion is arrested or the settling time runs out; the drag is then switched off;
  *   2. raise Theta by one step at once, reset the integrator, and evolve at fixed Theta for
@@ -11,14 +11,15 @@
  * Times within a tilt are measured from the tilt's start (State::time restarts at 0).
  *
  * Observables per tilt: surface grains and top three layers chosen from the state at the
- * tilt's start; s of the surface grains on the sample grid; W(t) (Eq. 6-7) and the
- * top-layer width; energies at every check interval.
+ * tilt's start; s of the surface grains on the sample grid; W(t) (Eq. 6-7) over the top
+ * three layers and the surface width (of the surface grains); energies at every check
+ * interval.
  * Events, as root functions of the state:
  *   onset:  q-quantile over the surface grains of the downslope displacement x_i - x_i(t0),
  *           minus the onset distance (default: the median passes one diameter, i.e. more
  *           than half of the surface grains have moved more than sigma downslope); upward.
  *   roughness minimum: a filtered roughness z carried as an extra ODE component,
- *           dz/dt = (R(y) - z) / tau_f, R the top-layer width (or the one-snapshot Eq. 6);
+ *           dz/dt = (R(y) - z) / tau_f, R the surface width (or the one-snapshot Eq. 6);
  *           its minima are the upward zero crossings of R(y) - z. t_W is the time of the
  *           lowest such minimum in the tilt.
  * The protocol changes the tilt only between calls to Integrator::advance().
@@ -50,6 +51,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +65,7 @@
 #include "grainpile/observe/displacement_observer.hpp"
 #include "grainpile/observe/roughness_observer.hpp"
 #include "grainpile/observe/surface.hpp"
+#include "grainpile/protocol/events.hpp"
 
 namespace grainpile::protocol {
 
@@ -77,19 +80,16 @@ struct IntegratorParams {
 /// Builds the integrator the parameters describe.
 std::unique_ptr<integrate::Integrator> makeIntegrator(const IntegratorParams& params);
 
-enum class SurfaceChoice { Auto, Lattice, Geometric };
-enum class DisplacementMode { Net, PathLength };
-enum class RoughnessSignal { TopLayerWidth, Eq6 };
-
 struct ObserveParams {
   double sampleInterval = 0.0125;  ///< D(s) sample grid spacing, tau0 [s]
-  DisplacementMode displacement = DisplacementMode::Net;
+  observe::DisplacementMode displacement = observe::DisplacementMode::Net;
   double pathResolution = 0.0;     ///< path length resolution [s]; 0: the sample grid
-  /// Auto: the lattice rule for an undisturbed lattice, the geometric rule otherwise.
-  SurfaceChoice surface = SurfaceChoice::Auto;
+  /// The surface rule; empty ("auto"): Lattice for an undisturbed lattice pile, Geometric
+  /// otherwise (TiltProtocol::surfaceRule() is the rule it resolves to).
+  std::optional<observe::SurfaceRule> surface;
   double roughnessWindow = 0.0125;  ///< Delta of Eq. 6-7 [s]
   int roughnessSnapshots = 10;      ///< snapshots per window
-  RoughnessSignal roughnessSignal = RoughnessSignal::TopLayerWidth;  ///< R(y) for t_W
+  RoughnessSignal roughnessSignal = RoughnessSignal::SurfaceWidth;  ///< R(y) for t_W
   double filterTime = 0.005;        ///< tau_f of the filtered roughness [s]
   double onsetDistance = 1.0;       ///< onset displacement, in units of sigma
   double onsetQuantile = 0.5;       ///< fraction of surface grains that must have moved
@@ -196,7 +196,8 @@ class ProtocolSink {
   virtual void onDisplacements(double /*tiltDeg*/, double /*t*/, const std::string& /*tag*/,
                                const std::vector<std::size_t>& /*grains*/,
                                const std::vector<double>& /*s*/) {}
-  virtual void onRoughness(double /*tiltDeg*/, double /*t*/, double /*w*/, double /*topWidth*/) {}
+  /// W(t) of Eq. 6-7 and the surface width at tilt time t.
+  virtual void onRoughness(double /*tiltDeg*/, double /*t*/, double /*w*/, double /*surfaceWidth*/) {}
   virtual void onEnergy(double /*tiltDeg*/, double /*t*/, double /*kinetic*/, double /*potential*/,
                         double /*filteredRoughness*/) {}
   virtual void onOnset(double /*tiltDeg*/, const State&) {}
@@ -237,7 +238,38 @@ class TiltProtocol {
   RunResult execute(ProtocolState& ps, ProtocolSink& sink);
   /// Each returns false when the sink asked to stop (after the checkpoint there).
   bool settle(ProtocolState& ps, ProtocolSink& sink);
+  /// One tilt, from its start or from where ps stands inside it, to its end.
   bool runTilt(ProtocolState& ps, ProtocolSink& sink);
+
+  // The steps of runTilt.
+  struct TiltRun;  ///< the roughness ODE, events and observers of the tilt in progress
+  /// Theta of tilt number (1, 2, ...) [deg].
+  double tiltAngleDeg(std::uint64_t number) const;
+  /// Sets Theta of the next tilt and a new integrator; when fresh, also the tilt's surface
+  /// sets and an empty result (stage InTilt), reported by onTiltStart.
+  void beginTilt(ProtocolState& ps, ProtocolSink& sink, bool fresh);
+  /// Fresh tilt: the state with z = R(y(t0)) as aux and the tilt's energy budget.
+  void setTiltReferences(const TiltRun& run, ProtocolState& ps) const;
+  /// Advances to the end of the current chunk or to the first stopping event before it.
+  integrate::AdvanceResult advanceChunk(TiltRun& run, ProtocolState& ps);
+  /// Records the events of one advance, dispatched by name: roughness minima; the first
+  /// onset (shortens the tilt to the post-onset time, reported with its displacements).
+  void handleEvents(TiltRun& run, ProtocolState& ps, ProtocolSink& sink,
+                    const std::vector<integrate::Event>& events);
+  /// Hands the sink the observers' rows it has not received yet.
+  void deliverRows(TiltRun& run, ProtocolSink& sink) const;
+  /// At a chunk's end: rows, the blow-up check, energies and progress; returns K [J].
+  double reportChunk(TiltRun& run, ProtocolState& ps, ProtocolSink& sink) const;
+  /// The arrest test: no onset, past the minimum tilt duration, K below the arrest energy.
+  bool tiltArrested(const TiltRun& run, const ProtocolState& ps, double kinetic) const;
+  /// At a checkpoint position inside the tilt or on a stop request: the observers' progress
+  /// into ps and the checkpoint; false when the sink asked to stop.
+  bool checkpointIfDue(TiltRun& run, ProtocolState& ps, ProtocolSink& sink);
+  /// Ends the tilt: last rows and onTiltEnd; the tilt into the run's result, the next stage,
+  /// and the stage-end checkpoint. False when the sink asked to stop.
+  bool finishTilt(TiltRun& run, ProtocolState& ps, ProtocolSink& sink);
+
+  double grainDiameter() const { return 2 * modelParams_.grain.radius; }  ///< sigma [m]
   void restartIntegrator();
   /// Writes a checkpoint inside a stage (ps.result's wall time brought up to date first);
   /// returns false when `stop` (the sink asked to stop), else restarts the integrator there.

@@ -47,7 +47,7 @@ TEST_CASE("On the static paper lattice Eq. 6-7 gives 596 layer thicknesses and a
   // Tolerance: rounding in sums of ~900 heights (~1e-13 relative at worst).
   CHECK_THAT(singleSnapshotRoughness(pile.state.data(), 1196, sets.topLayers),
              WithinRel(expected, 1e-12));
-  CHECK_THAT(topLayerWidth(pile.state.data(), 1196, sets.surface), WithinAbs(0.0, 1e-15));
+  CHECK_THAT(surfaceWidth(pile.state.data(), 1196, sets.surface), WithinAbs(0.0, 1e-15));
 
   RoughnessObserver observer(sets, pile.state, RoughnessSettings{10, 0.0125, 0.0125});
   State scratch = pile.state;
@@ -57,7 +57,7 @@ TEST_CASE("On the static paper lattice Eq. 6-7 gives 596 layer thicknesses and a
   const auto& rows = observer.samples();
   for (std::size_t k = 0; k + 1 < rows.size(); ++k) CHECK(std::isnan(rows[k].roughness));
   CHECK_THAT(rows.back().roughness, WithinRel(expected, 1e-12));  // same rounding as above
-  CHECK_THAT(rows.back().topLayerWidth, WithinAbs(0.0, 1e-15));
+  CHECK_THAT(rows.back().surfaceWidth, WithinAbs(0.0, 1e-15));
 }
 
 TEST_CASE("Eq. 6-7 over one period of oscillating grains matches its analytic value",
@@ -121,7 +121,7 @@ TEST_CASE("Eq. 6-7 over one period of oscillating grains matches its analytic va
           sq += d * d;
         }
         // Same formula on the same doubles, summed in the same order.
-        CHECK_THAT(rows[j].topLayerWidth,
+        CHECK_THAT(rows[j].surfaceWidth,
                    WithinRel(std::sqrt(sq / double(sets.surface.size())), 1e-14));
       }
     }
@@ -171,9 +171,9 @@ TEST_CASE("The roughness functions read heights from the flat state and reject e
   s.posY() << 1.0, 3.0, 5.0, 11.0;  // [m], deliberately unlike the x block
   s.posX() << 100.0, 200.0, 300.0, 400.0;
   // Surface {0, 1}: mean 2, deviations +-1, so w = 1; {0, 1, 2}: mean 3, sum |h - 3| = 4.
-  CHECK_THAT(topLayerWidth(s.data(), 4, {0, 1}), WithinRel(1.0, 1e-15));
+  CHECK_THAT(surfaceWidth(s.data(), 4, {0, 1}), WithinRel(1.0, 1e-15));
   CHECK_THAT(singleSnapshotRoughness(s.data(), 4, {0, 1, 2}), WithinRel(4.0, 1e-15));
-  CHECK_THROWS_AS(topLayerWidth(s.data(), 4, {}), ConfigError);
+  CHECK_THROWS_AS(surfaceWidth(s.data(), 4, {}), ConfigError);
   CHECK_THROWS_AS(singleSnapshotRoughness(s.data(), 4, {}), ConfigError);
   CHECK_THROWS_AS(windowedRoughness(s.data(), 0, 4), ConfigError);
 }

@@ -101,7 +101,8 @@ TEST_CASE("The filtered roughness minimum is found where theory puts it, by both
   const double u0 = a + b * tm * tm, du0 = -2 * b * tm;
   start.posY() << c + u0, c - u0;
   start.velY() << du0, -du0;
-  const protocol::FilteredRoughness filter({0, 1}, 2, protocol::FilteredRoughness::Signal::TopLayerWidth, tau);
+  const observe::SurfaceSets sets{{0, 1}, {0, 1}, observe::SurfaceRule::Lattice};
+  const protocol::FilteredRoughness filter(sets, 2, protocol::RoughnessSignal::SurfaceWidth, tau);
   start.aux()[0] = filter.signal(start.data());
   REQUIRE_THAT(start.aux()[0], WithinAbs(u0, 1e-15));
   const Prescribed dyn({0, 0}, {2 * b, -2 * b}, &filter);
