@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <memory>
+#include <utility>
 #include <vector>
 
+#include "grainpile/core/error.hpp"
 #include "grainpile/integrate/arkode_integrator.hpp"
 #include "grainpile/integrate/verlet_integrator.hpp"
 #include "grainpile/protocol/events.hpp"
@@ -91,7 +93,7 @@ TEST_CASE("A few fast grains at a wall do not fire the onset", "[protocol]") {
 }
 
 TEST_CASE("The filtered roughness minimum is found where theory puts it, by both integrators", "[protocol]") {
-  // Two surface grains at c +- u(t), u = a + b (t - t_m)^2: the top-layer width is u. The filter
+  // Two surface grains at c +- u(t), u = a + b (t - t_m)^2: the surface width is u. The filter
   // z' = (u - z)/tau, z(0) = u(0), gives z = u - tau u' + tau^2 u'' + C exp(-t/tau) with
   // C = tau u'(0) - tau^2 u''; its minimum solves t - t_m = tau - (t_m + tau) exp(-t/tau).
   const double a = 1e-4, b = 0.1, tm = 0.05, tau = 0.005, c = 0.01;
@@ -115,4 +117,84 @@ TEST_CASE("The filtered roughness minimum is found where theory puts it, by both
     CHECK_THAT(found.back(), WithinAbs(expected, 2e-6));
   }
   CHECK_THAT(found[0], WithinAbs(found[1], 1e-4));
+}
+
+namespace {
+
+/// (event, time) of every event an integrator finds in [0, tEnd], resuming after each stop
+/// as the protocol does.
+std::vector<std::pair<protocol::TiltEvent, double>> routedEvents(integrate::Integrator& integrator,
+                                                                  const integrate::Dynamics& dyn, State s,
+                                                                  double tEnd,
+                                                                  const integrate::EventDetector& events) {
+  const protocol::EventRoutes routes(events);
+  std::vector<std::pair<protocol::TiltEvent, double>> found;
+  while (s.time < tEnd) {
+    const auto r = integrator.advance(dyn, s, tEnd, &events, nullptr);
+    for (const integrate::Event& e : r.events) found.emplace_back(routes(e), e.time);
+  }
+  return found;
+}
+
+}  // namespace
+
+TEST_CASE("Tilt events are told apart by name, whatever the order of the functions", "[protocol]") {
+  // The roughness set-up above, with both grains also sliding downslope at 2 m/s^2: the onset
+  // (d = 4e-4 m) at sqrt(2 d / 2) = 0.02 s, before the filtered roughness minimum.
+  const double a = 1e-4, b = 0.1, tm = 0.05, tau = 0.005, c = 0.01, d = 4e-4;
+  double minimum = tm + tau;
+  for (int it = 0; it < 100; ++it) minimum = tm + tau - (tm + tau) * std::exp(-minimum / tau);
+  State start(2, 1);
+  const double u0 = a + b * tm * tm, du0 = -2 * b * tm;
+  start.posY() << c + u0, c - u0;
+  start.velY() << du0, -du0;
+  const observe::SurfaceSets sets{{0, 1}, {0, 1}, observe::SurfaceRule::Lattice};
+  const protocol::FilteredRoughness filter(sets, 2, protocol::RoughnessSignal::SurfaceWidth, tau);
+  start.aux()[0] = filter.signal(start.data());
+  const protocol::OnsetCriterion onset(sets.surface, start, d, 0.5);
+  const Prescribed dyn({2, 2}, {2 * b, -2 * b}, &filter);
+
+  integrate::EventDetector reversed;  // the protocol's functions, added the other way round
+  reversed.add({"roughness_minimum", +1, true, [&](double, const double* y) { return filter.minimumFunction(y); }});
+  reversed.add({"onset", +1, true, [&](double, const double* y) { return onset(y); }});
+  REQUIRE(protocol::EventRoutes(reversed)(integrate::Event{0.0, 0, +1}) == protocol::TiltEvent::RoughnessMinimum);
+  const integrate::EventDetector standard = protocol::tiltEvents(onset, filter);
+  REQUIRE(standard.functions().front().name == "onset");
+
+  for (auto& integrator : bothIntegrators(1e-4)) {
+    const auto found = routedEvents(*integrator, dyn, start, 0.1, reversed);
+    REQUIRE(found.size() == 2);
+    CHECK(found[0].first == protocol::TiltEvent::Onset);
+    CHECK_THAT(found[0].second, WithinAbs(0.02, 1e-7));  // tolerance as for the onset above
+    CHECK(found[1].first == protocol::TiltEvent::RoughnessMinimum);
+    CHECK_THAT(found[1].second, WithinAbs(minimum, 2e-6));  // as for the minimum above
+  }
+  // The same events from the protocol's own detector, in its order.
+  for (auto& integrator : bothIntegrators(1e-4)) {
+    const auto found = routedEvents(*integrator, dyn, start, 0.1, standard);
+    REQUIRE(found.size() == 2);
+    CHECK(found[0].first == protocol::TiltEvent::Onset);
+    CHECK(found[1].first == protocol::TiltEvent::RoughnessMinimum);
+  }
+}
+
+TEST_CASE("An event set with an unknown, a repeated or a missing tilt event is refused", "[protocol]") {
+  auto g = [](double, const double*) { return 0.0; };
+  integrate::EventDetector unknown;
+  unknown.add({"onset", +1, true, g});
+  unknown.add({"roughness_minimum", +1, true, g});
+  unknown.add({"roughness_maximum", +1, true, g});
+  CHECK_THROWS_WITH(protocol::EventRoutes(unknown), Catch::Contains("\"roughness_maximum\" is not a tilt event"));
+  integrate::EventDetector twice;
+  twice.add({"onset", +1, true, g});
+  twice.add({"roughness_minimum", +1, true, g});
+  twice.add({"onset", -1, true, g});
+  CHECK_THROWS_WITH(protocol::EventRoutes(twice), Catch::Contains("\"onset\" appears twice"));
+  integrate::EventDetector missing;
+  missing.add({"roughness_minimum", +1, true, g});
+  CHECK_THROWS_WITH(protocol::EventRoutes(missing), Catch::Contains("named \"onset\""));
+  integrate::EventDetector both;
+  both.add({"roughness_minimum", +1, true, g});
+  both.add({"onset", +1, true, g});
+  CHECK_THROWS_AS(protocol::EventRoutes(both)(integrate::Event{0.0, 2, +1}), Error);
 }
