@@ -140,6 +140,11 @@ bool TiltProtocol::checkpointInStage(ProtocolState& ps, ProtocolSink& sink, bool
   return true;
 }
 
+bool TiltProtocol::atCheckpointPosition(const ProtocolState& ps, double stageEnd) const {
+  const std::uint64_t every = protocol_.chunksPerCheckpoint();
+  return every > 0 && ps.chunks % every == 0 && ps.state.time < stageEnd;
+}
+
 std::uint64_t TiltProtocol::tiltCount() const {
   return std::uint64_t(std::floor((protocol_.tiltMaxDeg - protocol_.tiltStartDeg) / protocol_.tiltStepDeg + 1e-9));
 }
@@ -187,7 +192,6 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
   State& state = ps.state;
   const double dt = protocol_.checkInterval;
-  const std::uint64_t every = protocol_.chunksPerCheckpoint();
   while (state.time < protocol_.settleTime) {
     const double tNext = std::min(protocol_.settleTime, double(ps.chunks + 1) * dt);
     ++ps.chunks;
@@ -201,8 +205,7 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
       break;
     }
     const bool stop = sink.stopRequested();
-    const bool position = every > 0 && ps.chunks % every == 0 && state.time < protocol_.settleTime;
-    if (stop || position) {
+    if (stop || atCheckpointPosition(ps, protocol_.settleTime)) {
       result.wallSeconds = wallBase + seconds(start);
       if (!checkpointInStage(ps, sink, stop)) return false;
     }
@@ -402,10 +405,8 @@ bool TiltProtocol::tiltArrested(const TiltRun& run, const ProtocolState& ps, dou
 }
 
 bool TiltProtocol::checkpointIfDue(TiltRun& run, ProtocolState& ps, ProtocolSink& sink) {
-  const std::uint64_t every = protocol_.chunksPerCheckpoint();
   const bool stop = sink.stopRequested();
-  const bool position = every > 0 && ps.chunks % every == 0 && ps.state.time < ps.tilt.tEnd;
-  if (!stop && !position) return true;
+  if (!stop && !atCheckpointPosition(ps, ps.tilt.tEnd)) return true;
   ps.tilt.displacement = run.displacement.progress();
   ps.tilt.roughness = run.roughness.progress();
   ps.tilt.result.wallSeconds = run.wallBase + seconds(run.start);

@@ -1,6 +1,6 @@
 #pragma once
 /**
- * Displacements s of tracked grains since the start of a tilt (PHYSICS.md "Observables"),
+ * Displacements s of tracked grains since the start of a tilt (docs/physics.md "Observables"),
  * the raw material of D(s).
  *
  * Positions r_i = (x_i, y_i) in the box frame [m], x downslope; t0 = start of the tilt [s].
@@ -29,6 +29,7 @@
 
 namespace grainpile::observe {
 
+/// What s is: the net displacement or the sampled path length (above).
 enum class DisplacementMode { Net, PathLength };
 
 /// One recorded row: s of every tracked grain at one main-grid time.

@@ -1,6 +1,6 @@
 #pragma once
 /**
- * The surface grains and the top three layers of a pile (PHYSICS.md "Observables"), chosen
+ * The surface grains and the top three layers of a pile (docs/physics.md "Observables"), chosen
  * once from the state at the start of a tilt and then tracked by index.
  *
  * Box frame: x along the base (downslope), y = height above the base-row centres [m];
@@ -42,6 +42,8 @@
 
 namespace grainpile::observe {
 
+/// Which definition chooses the sets (below). A configuration's "auto" is no rule: the
+/// protocol resolves it to one of these before any set is chosen.
 enum class SurfaceRule { Lattice, Geometric };
 
 /// The grains an observer tracks during one tilt.

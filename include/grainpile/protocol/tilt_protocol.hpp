@@ -274,6 +274,9 @@ class TiltProtocol {
   /// Writes a checkpoint inside a stage (ps.result's wall time brought up to date first);
   /// returns false when `stop` (the sink asked to stop), else restarts the integrator there.
   bool checkpointInStage(ProtocolState& ps, ProtocolSink& sink, bool stop);
+  /// True at the end of every m-th chunk of a stage (m = chunksPerCheckpoint() > 0) that
+  /// ends before stageEnd [s].
+  bool atCheckpointPosition(const ProtocolState& ps, double stageEnd) const;
   std::uint64_t tiltCount() const;
   void checkEnergy(double t, const double* y, double budget) const;
 
