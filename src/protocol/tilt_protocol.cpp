@@ -64,7 +64,7 @@ void ObserveParams::validate() const {
                roughnessWindow, "> 0 s");
   requireParam(roughnessSnapshots >= 2 && roughnessSnapshots <= 1000, "observe.roughness_snapshots",
                roughnessSnapshots, "in [2, 1000]");
-  requireParam(std::isfinite(filterTime) && filterTime > 0, "observe.filter_time", filterTime, "> 0 s");
+  requireParam(std::isfinite(filterTime) && filterTime > 0, "events.filter_time", filterTime, "> 0 s");
   requireParam(std::isfinite(onsetDistance) && onsetDistance > 0, "events.onset_distance",
                onsetDistance, "> 0 (diameters)");
   requireParam(std::isfinite(onsetQuantile) && onsetQuantile > 0 && onsetQuantile < 1,
@@ -390,7 +390,7 @@ void TiltProtocol::deliverRows(TiltRun& run, ProtocolSink& sink) const {
   }
 }
 
-double TiltProtocol::reportChunk(TiltRun& run, ProtocolState& ps, ProtocolSink& sink) const {
+double TiltProtocol::reportChunk(TiltRun& run, const ProtocolState& ps, ProtocolSink& sink) const {
   const State& state = ps.state;
   deliverRows(run, sink);
   checkEnergy(state.time, state.data(), ps.energyBudget);

@@ -259,7 +259,7 @@ class TiltProtocol {
   /// Hands the sink the observers' rows it has not received yet.
   void deliverRows(TiltRun& run, ProtocolSink& sink) const;
   /// At a chunk's end: rows, the blow-up check, energies and progress; returns K [J].
-  double reportChunk(TiltRun& run, ProtocolState& ps, ProtocolSink& sink) const;
+  double reportChunk(TiltRun& run, const ProtocolState& ps, ProtocolSink& sink) const;
   /// The arrest test: no onset, past the minimum tilt duration, K below the arrest energy.
   bool tiltArrested(const TiltRun& run, const ProtocolState& ps, double kinetic) const;
   /// At a checkpoint position inside the tilt or on a stop request: the observers' progress
