@@ -25,6 +25,7 @@
 #include "ensemble_plan.hpp"
 #include "ensemble_report.hpp"
 #include "exit_code.hpp"
+#include "plot_script.hpp"
 #include "grainpile/core/error.hpp"
 
 extern char** environ;
@@ -36,11 +37,13 @@ namespace grainpile::app {
 
 namespace {
 
-#ifdef GRAINPILE_ENSEMBLE_PLOT_SCRIPT
-constexpr const char* kDefaultPlotScript = GRAINPILE_ENSEMBLE_PLOT_SCRIPT;
-#else
-constexpr const char* kDefaultPlotScript = "validation/plot_ensemble.py";
-#endif
+/// The default --plot-script: plot_ensemble.py where scriptCandidates() finds it (an installed
+/// prefix's share/grainpile/, else the source tree), else where an installed one would be.
+std::string defaultPlotScript() {
+  if (const auto found = findScript("plot_ensemble.py")) return found->string();
+  const std::vector<fs::path> candidates = scriptCandidates("plot_ensemble.py");
+  return candidates.empty() ? std::string("plot_ensemble.py") : candidates.front().string();
+}
 constexpr const char* kMarker = ".grainpile-ensemble";
 constexpr int kExitInterrupted = 130;
 constexpr const char* kSystemPython = "/usr/bin/python3";
@@ -71,7 +74,7 @@ Exit codes: 0 every member completed, 1 a member failed (the others are aggregat
 struct EnsembleOptions {
   EnsembleSettings settings;
   std::vector<std::string> gridTexts;
-  std::string plotScript = kDefaultPlotScript;
+  std::string plotScript = defaultPlotScript();
   bool pythonGiven = false;  ///< --python was given: no fallback interpreter
 };
 

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "exit_code.hpp"
+#include "plot_script.hpp"
 #include "grainpile/core/error.hpp"
 
 extern char** environ;
@@ -43,7 +44,8 @@ const char* const kHelpFooter = R"(Figures (one PNG each, in --out, default RUND
   fig3.png   model B (or --fig3): D(s) at the tilt below Theta_aval, at Theta_aval, and W(t)
 The script prints one line per figure and writes plot_summary.json (the figures, the
 selections and every tau drawn) next to the PNGs.
-Environment: GRAINPILE_PLOT_SCRIPT (path of plot_run.py), GRAINPILE_PYTHON (interpreter).
+Environment: GRAINPILE_PLOT_SCRIPT (path of plot_run.py; default: share/grainpile/ of the
+installed prefix beside this binary, else the source tree), GRAINPILE_PYTHON (interpreter).
 Exit codes: the script's: 0 success, 2 input error, 1 failure; 2 also when the run directory,
 the script or a python3 with matplotlib is missing.)";
 
@@ -73,26 +75,27 @@ int runProcess(const std::vector<std::string>& args, bool quiet) {
   return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
 
-std::string findScript() {
+/// The plot script: GRAINPILE_PLOT_SCRIPT, else the first plot_run.py of scriptCandidates().
+std::string findPlotScript() {
   if (const char* env = std::getenv("GRAINPILE_PLOT_SCRIPT"); env && *env) {
     if (!fs::is_regular_file(env))
       throw ConfigError(std::string("GRAINPILE_PLOT_SCRIPT = '") + env + "' is not a file");
     return env;
   }
-  std::vector<fs::path> candidates;
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) candidates.push_back(self.parent_path() / "plot_run.py");
-#ifdef GRAINPILE_SOURCE_DIR
-  candidates.push_back(fs::path(GRAINPILE_SOURCE_DIR) / "validation" / "plot_run.py");
-#endif
-  for (const auto& c : candidates) {
-    if (fs::is_regular_file(c)) return c.string();
-  }
-  std::string list;
-  for (const auto& c : candidates) list += (list.empty() ? "" : ", ") + c.string();
-  throw ConfigError("cannot find plot_run.py (looked at " + (list.empty() ? "nothing" : list) +
+  if (const auto found = grainpile::app::findScript("plot_run.py")) return found->string();
+  throw ConfigError("cannot find plot_run.py (looked at " +
+                    grainpile::app::candidateList(grainpile::app::scriptCandidates("plot_run.py")) +
                     "); set GRAINPILE_PLOT_SCRIPT to its path");
+}
+
+/// One line for --help: the script a plot would run now, or where it was looked for.
+std::string scriptHelpLine() {
+  if (const char* env = std::getenv("GRAINPILE_PLOT_SCRIPT"); env && *env)
+    return std::string("Plot script: ") + env + " (GRAINPILE_PLOT_SCRIPT)";
+  if (const auto found = grainpile::app::findScript("plot_run.py"))
+    return "Plot script: " + found->string();
+  return "Plot script: none found (looked at " +
+         grainpile::app::candidateList(grainpile::app::scriptCandidates("plot_run.py")) + ")";
 }
 
 std::string findPython() {
@@ -136,7 +139,7 @@ int runPlot(const PlotArguments& args) {
   if (!fs::is_directory(args.runDir)) throw ConfigError("'" + args.runDir + "' is not a directory");
   if (!fs::exists(fs::path(args.runDir) / "summary.json"))
     throw ConfigError("'" + args.runDir + "' is not a grainpile run directory (no summary.json)");
-  const std::string script = findScript();
+  const std::string script = findPlotScript();
   const std::string python = findPython();
   std::error_code ec;
   fs::path self = fs::read_symlink("/proc/self/exe", ec);
@@ -178,6 +181,6 @@ void addPlotCommand(CLI::App& app) {
                    "movement threshold [m]: grains with smaller s are not in D(s); passed to "
                    "`grainpile fit` (default: its default, 2e-6)");
   plot->add_flag("--fig3", args->fig3, "draw Fig. 3 for a model A run too");
-  plot->footer(kHelpFooter);
+  plot->footer(std::string(kHelpFooter) + "\n" + scriptHelpLine());
   plot->callback([args] { grainpile::app::setExitCode(runPlot(*args)); });
 }
