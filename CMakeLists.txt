@@ -9,6 +9,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
 option(GRAINPILE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GRAINPILE_BUILD_TESTS "Build the Catch2 tests" ON)
 option(GRAINPILE_FUZZ "Build the libFuzzer targets in fuzz/ with ASan and UBSan (clang only)" OFF)
@@ -53,7 +56,9 @@ configure_file(cmake/version.hpp.in ${CMAKE_BINARY_DIR}/generated/grainpile/vers
 file(GLOB_RECURSE GRAINPILE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 add_library(grainpile STATIC ${GRAINPILE_SOURCES})
 target_include_directories(grainpile PUBLIC
-  ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated)
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Flags that let the force loops vectorise without changing any result:
 # -fopenmp-simd: the `omp simd` loop hints only (no OpenMP runtime); -fno-math-errno: sqrt
 # need not set errno (never read); -fno-trapping-math: selects may evaluate both sides (no
@@ -76,10 +81,14 @@ add_library(grainpile_cli STATIC ${GRAINPILE_CLI_SOURCES})
 target_include_directories(grainpile_cli PUBLIC ${CMAKE_SOURCE_DIR}/apps)
 target_link_libraries(grainpile_cli PUBLIC grainpile toml11::toml11
   nlohmann_json::nlohmann_json CLI11::CLI11)
-# `grainpile plot` finds validation/plot_run.py in the source tree.
-target_compile_definitions(grainpile_cli PRIVATE GRAINPILE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# `grainpile plot` and `ensemble --plot` find their scripts (apps/plot_script.hpp) in the
+# installed share/grainpile/ relative to the binary, else in the source tree's validation/.
+set(GRAINPILE_INSTALL_SCRIPT_DIR ${CMAKE_INSTALL_DATADIR}/grainpile)
+file(RELATIVE_PATH GRAINPILE_SCRIPT_DIR_FROM_BIN
+  ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/grainpile)
 target_compile_definitions(grainpile_cli PRIVATE
-  GRAINPILE_ENSEMBLE_PLOT_SCRIPT="${CMAKE_SOURCE_DIR}/validation/plot_ensemble.py")
+  GRAINPILE_INSTALL_SCRIPT_DIR="${GRAINPILE_SCRIPT_DIR_FROM_BIN}"
+  GRAINPILE_SCRIPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}/validation")
 if(MPI_C_FOUND)
   target_link_libraries(grainpile_cli PUBLIC MPI::MPI_C)
   target_compile_definitions(grainpile_cli PUBLIC GRAINPILE_WITH_MPI)
@@ -91,6 +100,32 @@ endif()
 add_executable(grainpile_app ${CMAKE_SOURCE_DIR}/apps/grainpile.cpp)
 set_target_properties(grainpile_app PROPERTIES OUTPUT_NAME grainpile)
 target_link_libraries(grainpile_app PRIVATE grainpile_cli)
+
+# cmake --install build --prefix P: the command, its plot scripts, the library, its headers
+# and a CMake package (find_package(grainpile) gives grainpile::grainpile); docs/install.md.
+install(TARGETS grainpile_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The scripts the command runs, and what they import.
+install(FILES
+  ${CMAKE_SOURCE_DIR}/validation/plot_run.py
+  ${CMAKE_SOURCE_DIR}/validation/plot_ensemble.py
+  ${CMAKE_SOURCE_DIR}/validation/plot_common.py
+  DESTINATION ${GRAINPILE_INSTALL_SCRIPT_DIR})
+install(TARGETS grainpile EXPORT grainpileTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/include/grainpile DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_BINARY_DIR}/generated/grainpile/version.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/grainpile)
+set(GRAINPILE_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/grainpile)
+install(EXPORT grainpileTargets NAMESPACE grainpile:: FILE grainpileTargets.cmake
+  DESTINATION ${GRAINPILE_INSTALL_CMAKEDIR})
+configure_package_config_file(${CMAKE_SOURCE_DIR}/cmake/grainpileConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/grainpileConfig.cmake INSTALL_DESTINATION ${GRAINPILE_INSTALL_CMAKEDIR})
+# 0.x: a new minor version may change the interface.
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/grainpileConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/grainpileConfig.cmake
+  ${CMAKE_BINARY_DIR}/grainpileConfigVersion.cmake DESTINATION ${GRAINPILE_INSTALL_CMAKEDIR})
 
 if(GRAINPILE_FUZZ)
   add_subdirectory(fuzz)
