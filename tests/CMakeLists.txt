@@ -56,3 +56,12 @@ if(TARGET grainpile_app)
       ${GRAINPILE_TEST_MPIEXEC})
   set_tests_properties(cli_ensemble PROPERTIES TIMEOUT 600)
 endif()
+
+# Install into a temporary prefix, move it, run and plot with the installed command away from
+# the source tree, and build tests/install/downstream against it with find_package(grainpile).
+if(TARGET grainpile_app)
+  add_test(NAME install_downstream
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_SOURCE_DIR}
+      ${CMAKE_BINARY_DIR} ${CMAKE_COMMAND} ${CMAKE_CXX_COMPILER} "${CMAKE_CXX_COMPILER_LAUNCHER}")
+  set_tests_properties(install_downstream PROPERTIES TIMEOUT 600)
+endif()
