@@ -69,6 +69,11 @@ target_compile_options(grainpile PRIVATE -fopenmp-simd -fno-math-errno -fno-trap
 target_link_libraries(grainpile
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial GSL::gsl)
+# An instrumented library needs the sanitizer runtimes in whatever links it, the installed
+# package's users included.
+if(GRAINPILE_SANITIZE OR GRAINPILE_FUZZ)
+  target_link_options(grainpile INTERFACE -fsanitize=address,undefined)
+endif()
 # numerics.threads = 2: a helper thread per System (src/model/helper_thread.hpp).
 find_package(Threads REQUIRED)
 target_link_libraries(grainpile PRIVATE Threads::Threads)
@@ -83,7 +88,7 @@ target_link_libraries(grainpile_cli PUBLIC grainpile toml11::toml11
   nlohmann_json::nlohmann_json CLI11::CLI11)
 # `grainpile plot` and `ensemble --plot` find their scripts (apps/plot_script.hpp) in the
 # installed share/grainpile/ relative to the binary, else in the source tree's validation/.
-set(GRAINPILE_INSTALL_SCRIPT_DIR ${CMAKE_INSTALL_DATADIR}/grainpile)
+set(GRAINPILE_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/grainpile)
 file(RELATIVE_PATH GRAINPILE_SCRIPT_DIR_FROM_BIN
   ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/grainpile)
 target_compile_definitions(grainpile_cli PRIVATE
@@ -109,7 +114,7 @@ install(FILES
   ${CMAKE_SOURCE_DIR}/validation/plot_run.py
   ${CMAKE_SOURCE_DIR}/validation/plot_ensemble.py
   ${CMAKE_SOURCE_DIR}/validation/plot_common.py
-  DESTINATION ${GRAINPILE_INSTALL_SCRIPT_DIR})
+  DESTINATION ${GRAINPILE_INSTALL_DATADIR})
 install(TARGETS grainpile EXPORT grainpileTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
