@@ -1,6 +1,7 @@
 #pragma once
-// The run configuration: TOML (file, preset, --set overrides) -> validated parameter structs.
-// The only place configuration strings are parsed.
+// The run configuration: TOML (built-in defaults < preset < file < --set overrides) ->
+// validated parameter structs. The only place configuration strings are parsed; the keys,
+// their types, ranges and defaults are the schema of config_schema.hpp.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -27,21 +28,20 @@ struct RunConfig {
   protocol::ObserveParams observe;
   protocol::IntegratorParams integrator;
   OutputParams output;
-  double binWidth = 0.0;     ///< D(s) bin width [m] (resolved: 1.6 r model A, 2 r model B)
-  nlohmann::json resolved;   ///< every key with the value used, for the outputs
-};
-
-/// One documented key.
-struct KeyDoc {
-  std::string key, type, defaultValue, unit, description;
+  double binWidth = 0.0;     ///< D(s) bin width [m]; its default depends on the model (builtInDefaults)
+  /// Every key with the value used, for the outputs; also "preset", "config_file" (if any)
+  /// and "deprecated_keys" (old name -> new name, for each old name that was read).
+  nlohmann::json resolved;
 };
 
 /// Names of the built-in presets.
 std::vector<std::string> presetNames();
 
 /**
- * Builds the configuration: the preset (default "quick"), overlaid by the file (if any),
- * overlaid by each "key=value" of sets (value in TOML syntax; bare words are strings).
+ * Builds the configuration: the built-in defaults, overlaid by the preset (default "quick"),
+ * by the file (if any), and by each "key=value" of sets (value in TOML syntax; bare words
+ * are strings). Old key names (renamedKeys()) are read as the new ones, with a note on
+ * stderr and in resolved["deprecated_keys"].
  * @throws ConfigError naming the key for unknown keys (with a suggestion), wrong types,
  *   out-of-range values, a missing or malformed file (line and column)
  */
@@ -54,13 +54,10 @@ RunConfig loadConfigText(const std::string& preset, const std::string& text, con
 
 /**
  * Rebuilds the configuration from its resolved JSON (RunConfig::resolved, as saved in a run's
- * summary.json or checkpoint): every key of it with the value it had.
+ * summary.json or checkpoint): every key of it with the value it had. A configuration saved
+ * with old key names is read with the new ones and keeps its own JSON as `resolved`.
  * @throws ConfigError if it does not read back to the same resolved JSON
  */
 RunConfig configFromResolved(const nlohmann::json& resolved);
-
-/// Every key with its type, default (in the "quick" preset's base, i.e. the built-in
-/// defaults), unit and meaning.
-std::vector<KeyDoc> documentedKeys();
 
 }  // namespace grainpile::app

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "config_keys.hpp"
 #include "ensemble_command.hpp"
 #include "exit_code.hpp"
 #include "fit_command.hpp"
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(grainpile::kVersion) + " (" + grainpile::kGitRevision + ")");
   app.require_subcommand(0, 1);
   grainpile::app::addRunCommand(app);
+  grainpile::app::addKeysCommand(app);
   addFitCommand(app);
   addPlotCommand(app);
   grainpile::app::addEnsembleCommand(app);

@@ -595,17 +595,6 @@ void addRunCommand(CLI::App& app) {
   run->add_flag("--force", opt->force, "overwrite a non-empty directory that is not a grainpile run");
   run->callback([opt]() { setExitCode(runCommand(*opt)); });
 
-  CLI::App* keys = app.add_subcommand("keys", "List every configuration key with its default and unit");
-  keys->callback([]() {
-    std::cout << "| key | type | default | unit / range | meaning |\n|---|---|---|---|---|\n";
-    auto cell = [](std::string text) {  // a literal '|' would end the Markdown cell
-      for (std::size_t p = text.find('|'); p != std::string::npos; p = text.find('|', p + 2)) text.replace(p, 1, "\\|");
-      return text;
-    };
-    for (const KeyDoc& k : documentedKeys())
-      std::cout << "| `" << k.key << "` | " << k.type << " | " << cell(k.defaultValue) << " | "
-                << cell(k.unit) << " | " << cell(k.description) << " |\n";
-  });
 }
 
 }  // namespace grainpile::app

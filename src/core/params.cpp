@@ -41,13 +41,13 @@ void ModelParams::validate() const {
   base.validate();
   requireParam(finite(gravity) && gravity >= 0, "model.gravity", gravity, ">= 0 m/s^2");
   requireParam(finite(wallEta) && wallEta >= 0 && wallEta <= 1, "model.eta", wallEta, "in [0, 1]");
-  requireParam(finite(settlingDragRate) && settlingDragRate >= 0, "prepare.drag_rate",
+  requireParam(finite(settlingDragRate) && settlingDragRate >= 0, "model.settling_drag_rate",
                settlingDragRate, ">= 0 1/s");
   requireParam(finite(neighbourSkin) && neighbourSkin > 0 && neighbourSkin <= 1,
-               "numerics.neighbour_skin", neighbourSkin, "in (0, 1] (fraction of sigma)");
+               "model.neighbour_skin", neighbourSkin, "in (0, 1] (fraction of sigma)");
   requireParam(finite(maxOverlapFraction) && maxOverlapFraction > 0 && maxOverlapFraction < 1,
-               "numerics.max_overlap", maxOverlapFraction, "in (0, 1) (fraction of sigma)");
-  requireParam(threads == 1 || threads == 2, "numerics.threads", threads, "1 or 2");
+               "model.max_overlap", maxOverlapFraction, "in (0, 1) (fraction of sigma)");
+  requireParam(threads == 1 || threads == 2, "integrator.threads", threads, "1 or 2");
 }
 
 void PileParams::validate() const {

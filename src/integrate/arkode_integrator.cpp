@@ -348,12 +348,12 @@ ArkodeIntegrator::ArkodeIntegrator(ArkodeParams params)
   requireParam(std::isfinite(p.absoluteToleranceVelocity) && p.absoluteToleranceVelocity > 0.0,
                "integrator.atol_velocity", p.absoluteToleranceVelocity, "finite and > 0 m/s");
   requireParam(std::isfinite(p.absoluteToleranceAux) && p.absoluteToleranceAux > 0.0,
-               "integrator.atol_aux", p.absoluteToleranceAux, "finite and > 0");
+               "ArkodeParams::absoluteToleranceAux", p.absoluteToleranceAux, "finite and > 0");
   requireParam(std::isfinite(p.maxStep) && p.maxStep > 0.0, "integrator.max_step", p.maxStep,
                "finite and > 0 s");
-  requireParam(std::isfinite(p.initialStep) && p.initialStep >= 0.0, "integrator.initial_step",
+  requireParam(std::isfinite(p.initialStep) && p.initialStep >= 0.0, "ArkodeParams::initialStep",
                p.initialStep, "finite and >= 0 s");
-  requireParam(p.maxStepsPerCall > 0, "integrator.max_steps_per_call",
+  requireParam(p.maxStepsPerCall > 0, "ArkodeParams::maxStepsPerCall",
                static_cast<double>(p.maxStepsPerCall), "> 0");
   std::ostringstream fixedRange;
   fixedRange.precision(10);

@@ -132,7 +132,7 @@ System::System(const ModelParams& params, const Pile& pile)
 }
 
 void System::setTilt(double theta) {
-  requireParam(std::isfinite(theta) && std::fabs(theta) < 0.5 * M_PI, "protocol.tilt", theta,
+  requireParam(std::isfinite(theta) && std::fabs(theta) < 0.5 * M_PI, "System::setTilt theta", theta,
                "in (-pi/2, pi/2) rad");
   tilt_ = theta;
   gx_ = params_.gravity * std::sin(theta);
@@ -140,7 +140,7 @@ void System::setTilt(double theta) {
 }
 
 void System::setDragRate(double rate) {
-  requireParam(std::isfinite(rate) && rate >= 0, "prepare.drag_rate", rate, ">= 0 1/s");
+  requireParam(std::isfinite(rate) && rate >= 0, "model.settling_drag_rate", rate, ">= 0 1/s");
   drag_ = rate;
 }
 

@@ -12,8 +12,8 @@ OnsetCriterion::OnsetCriterion(std::vector<std::size_t> grains, const State& sta
                                double quantile)
     : grains_(std::move(grains)), distance_(distance), scratch_(grains_.size()) {
   if (grains_.empty()) throw ConfigError("onset criterion: no surface grains to watch");
-  requireParam(quantile > 0 && quantile < 1, "events.onset_quantile", quantile, "in (0, 1)");
-  requireParam(distance > 0, "events.onset_distance", distance, "> 0");
+  requireParam(quantile > 0 && quantile < 1, "observe.onset_quantile", quantile, "in (0, 1)");
+  requireParam(distance > 0, "observe.onset_distance", distance, "> 0");
   x0_.reserve(grains_.size());
   for (std::size_t i : grains_) x0_.push_back(start.posX()[long(i)]);
   rank_ = std::size_t(std::floor(quantile * double(grains_.size() - 1)));
@@ -29,7 +29,7 @@ FilteredRoughness::FilteredRoughness(std::vector<std::size_t> grains, std::size_
                                      double filterTime)
     : grains_(std::move(grains)), grainCount_(grainCount), signal_(signal), filterTime_(filterTime) {
   if (grains_.empty()) throw ConfigError("filtered roughness: no grains to measure");
-  requireParam(filterTime > 0, "events.filter_time", filterTime, "> 0 s");
+  requireParam(filterTime > 0, "observe.filter_time", filterTime, "> 0 s");
 }
 
 double FilteredRoughness::signal(const double* y) const {

@@ -65,10 +65,10 @@ void ObserveParams::validate() const {
   requireParam(roughnessSnapshots >= 2 && roughnessSnapshots <= 1000, "observe.roughness_snapshots",
                roughnessSnapshots, "in [2, 1000]");
   requireParam(std::isfinite(filterTime) && filterTime > 0, "observe.filter_time", filterTime, "> 0 s");
-  requireParam(std::isfinite(onsetDistance) && onsetDistance > 0, "events.onset_distance",
+  requireParam(std::isfinite(onsetDistance) && onsetDistance > 0, "observe.onset_distance",
                onsetDistance, "> 0 (diameters)");
   requireParam(std::isfinite(onsetQuantile) && onsetQuantile > 0 && onsetQuantile < 1,
-               "events.onset_quantile", onsetQuantile, "in (0, 1)");
+               "observe.onset_quantile", onsetQuantile, "in (0, 1)");
 }
 
 void ProtocolParams::validate() const {
@@ -87,7 +87,7 @@ void ProtocolParams::validate() const {
                postOnsetTime, ">= 0 s");
   requireParam(std::isfinite(checkInterval) && checkInterval > 0 && checkInterval <= tiltDuration,
                "protocol.check_interval", checkInterval, "in (0, protocol.t_max] s");
-  requireParam(std::isfinite(settleTime) && settleTime >= 0, "prepare.settle_time", settleTime,
+  requireParam(std::isfinite(settleTime) && settleTime >= 0, "protocol.settle_time", settleTime,
                ">= 0 s");
   requireParam(std::isfinite(checkpointInterval) && checkpointInterval >= 0, "checkpoint.interval",
                checkpointInterval, ">= 0 s (0: checkpoints at stage ends only)");

@@ -3,11 +3,14 @@
  * Validated physical parameters, in SI units. Physics code receives these structs; strings
  * are parsed only in apps/. Each struct has validate(), which throws ConfigError naming the
  * configuration key (as written in the TOML configuration), the value and the allowed range.
- * Defaults are the paper's values as pinned down in PHYSICS.md.
+ * Defaults are the paper's values as pinned down in PHYSICS.md. These initialisers are the
+ * only place the defaults are written: the configuration reads its defaults from them.
  */
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "grainpile/core/constants.hpp"
 
 namespace grainpile {
 
@@ -54,9 +57,9 @@ struct ModelParams {
   Exp6Params exp6;
   HertzParams hertz;
   BaseParams base;
-  double gravity = 9.81;  ///< g [m/s^2]
+  double gravity = kStandardGravity;  ///< g [m/s^2]
   /// eta: fraction of the normal kinetic energy a grain loses in a side-wall collision,
-  /// in [0, 1]. Model A default 0.95; model B default 0 (off).
+  /// in [0, 1]. This is model A's default; the configuration's default for model B is 0 (off).
   double wallEta = 0.95;
   /// Global viscous drag rate during settling [1/s], >= 0 (0: none). Never during tilts.
   double settlingDragRate = 0.0;
@@ -83,7 +86,7 @@ struct PileParams {
   /// Largest initial overlap allowed, as a fraction of the pair's contact distance.
   double maxInitialOverlap = 0.01;
   /// Grain numbering: layer by layer from the bottom, each along x (the lattice's own), or
-  /// along x across the layers (numerics.threads = 2 then splits the grains into two index
+  /// along x across the layers (integrator.threads = 2 then splits the grains into two index
   /// ranges). The same pile either way; a run's numbers differ in the last bits, and so its
   /// trajectory beyond the first fractions of a second.
   bool orderAlongX = false;

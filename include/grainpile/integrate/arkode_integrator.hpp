@@ -70,10 +70,11 @@ struct ArkodeParams {
 
 class ArkodeIntegrator final : public Integrator {
  public:
-  /// @throws ConfigError naming the parameter (arkode.rtol, arkode.atolPosition,
-  ///   arkode.atolVelocity, arkode.atolAux, arkode.maxStep, arkode.initialStep,
-  ///   arkode.maxStepsPerCall, arkode.fixedStep, arkode.table) when a value is out of range
-  ///   or the table name is unknown (the message lists the available ones)
+  /// @throws ConfigError naming the configuration key (integrator.rtol,
+  ///   integrator.atol_position, integrator.atol_velocity, integrator.max_step,
+  ///   integrator.fixed_step, integrator.table) or, for the members no key sets, the member
+  ///   (ArkodeParams::absoluteToleranceAux, ::initialStep, ::maxStepsPerCall) when a value is
+  ///   out of range or the table name is unknown (the message lists the available ones)
   explicit ArkodeIntegrator(ArkodeParams params);
   ~ArkodeIntegrator() override;
   ArkodeIntegrator(const ArkodeIntegrator&) = delete;

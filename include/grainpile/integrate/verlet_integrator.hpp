@@ -43,7 +43,7 @@ struct VerletParams {
 
 class VerletIntegrator final : public Integrator {
  public:
-  /// @throws ConfigError (naming verlet.dt) if timeStep is not > 0 and finite
+  /// @throws ConfigError (naming integrator.dt) if timeStep is not > 0 and finite
   explicit VerletIntegrator(VerletParams params);
 
   AdvanceResult advance(const Dynamics& dynamics, State& state, double tEnd,

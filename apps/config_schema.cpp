@@ -1,0 +1,363 @@
+#include "config_schema.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+#include <stdexcept>
+#include <type_traits>
+#include <utility>
+
+#include "grainpile/core/constants.hpp"
+
+namespace grainpile::app {
+
+using nlohmann::json;
+
+std::string typeName(KeyType type) {
+  switch (type) {
+    case KeyType::Float: return "float";
+    case KeyType::Integer: return "integer";
+    case KeyType::Boolean: return "boolean";
+    case KeyType::String: return "string";
+    case KeyType::IntList: return "list of integers";
+  }
+  return "";
+}
+
+namespace {
+
+std::string formatNumber(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+Range above(double lo) { return {lo, std::nullopt, true, false}; }
+Range atLeast(double lo) { return {lo, std::nullopt, false, false}; }
+Range closed(double lo, double hi) { return {lo, hi, false, false}; }
+Range open(double lo, double hi) { return {lo, hi, true, true}; }
+Range leftOpen(double lo, double hi) { return {lo, hi, true, false}; }   ///< (lo, hi]
+Range rightOpen(double lo, double hi) { return {lo, hi, false, true}; }  ///< [lo, hi)
+
+// A key's member, as a generic lambda: FIELD(model.wallEta) reads and writes c.model.wallEta.
+#define FIELD(member) [](auto& c) -> auto& { return c.member; }
+
+template <class Ref>
+KeySpec number(std::string key, Ref ref, std::string unit, Range range, std::string help,
+               std::string rangeNote = "") {
+  KeySpec k;
+  k.key = std::move(key);
+  k.type = KeyType::Float;
+  k.unit = std::move(unit);
+  k.range = range;
+  k.rangeNote = std::move(rangeNote);
+  k.help = std::move(help);
+  k.get = [ref](const RunConfig& c) { return json(double(ref(c))); };
+  k.set = [ref](RunConfig& c, const json& v) { ref(c) = v.get<double>(); };
+  return k;
+}
+
+template <class Ref>
+KeySpec integer(std::string key, Ref ref, Range range, std::string help, std::string rangeNote = "") {
+  KeySpec k;
+  k.key = std::move(key);
+  k.type = KeyType::Integer;
+  k.range = range;
+  k.rangeNote = std::move(rangeNote);
+  k.help = std::move(help);
+  k.get = [ref](const RunConfig& c) { return json(std::int64_t(ref(c))); };
+  k.set = [ref](RunConfig& c, const json& v) {
+    ref(c) = static_cast<std::remove_reference_t<decltype(ref(c))>>(v.get<std::int64_t>());
+  };
+  return k;
+}
+
+template <class Ref>
+KeySpec boolean(std::string key, Ref ref, std::string help) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.type = KeyType::Boolean;
+  k.help = std::move(help);
+  k.get = [ref](const RunConfig& c) { return json(bool(ref(c))); };
+  k.set = [ref](RunConfig& c, const json& v) { ref(c) = v.get<bool>(); };
+  return k;
+}
+
+template <class Ref>
+KeySpec text(std::string key, Ref ref, std::string help) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.type = KeyType::String;
+  k.help = std::move(help);
+  k.get = [ref](const RunConfig& c) { return json(ref(c)); };
+  k.set = [ref](RunConfig& c, const json& v) { ref(c) = v.get<std::string>(); };
+  return k;
+}
+
+/// A string key naming one of several values of the member (an enum, or a bool).
+template <class Ref, class E>
+KeySpec choice(std::string key, Ref ref, std::vector<std::pair<std::string, E>> words, std::string help) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.type = KeyType::String;
+  k.help = std::move(help);
+  for (const auto& w : words) k.choices.push_back(w.first);
+  k.get = [ref, words, name = k.key](const RunConfig& c) {
+    for (const auto& [word, value] : words)
+      if (ref(c) == value) return json(word);
+    throw std::logic_error(name + " holds a value the schema has no word for");
+  };
+  k.set = [ref, words](RunConfig& c, const json& v) {
+    for (const auto& [word, value] : words)
+      if (v.get<std::string>() == word) ref(c) = value;
+  };
+  return k;
+}
+
+template <class Ref>
+KeySpec intList(std::string key, Ref ref, std::string unit, Range range, std::string help, std::string rangeNote) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.type = KeyType::IntList;
+  k.unit = std::move(unit);
+  k.range = range;
+  k.rangeNote = std::move(rangeNote);
+  k.help = std::move(help);
+  k.get = [ref](const RunConfig& c) { return json(ref(c)); };
+  k.set = [ref](RunConfig& c, const json& v) { ref(c) = v.get<std::vector<int>>(); };
+  return k;
+}
+
+KeySpec onlyFor(ModelType type, KeySpec k) {
+  k.model = type;
+  return k;
+}
+
+std::vector<KeySpec> buildSchema() {
+  using protocol::DisplacementMode;
+  using protocol::IntegratorKind;
+  using protocol::RoughnessSignal;
+  using protocol::SurfaceChoice;
+  const ModelType A = ModelType::A, B = ModelType::B;
+  std::vector<KeySpec> s;
+  s.push_back(integer("seed", FIELD(seed), atLeast(0), "seeds every random choice (preparation); same seed, same numbers"));
+
+  // [model], [grain], [base]: the System's ModelParams.
+  s.push_back(choice("model.type", FIELD(model.type), std::vector<std::pair<std::string, ModelType>>{{"A", A}, {"B", B}},
+                     "A: exp-6 repulsion, dissipation at the walls; B: Hertz contact with restitution"));
+  s.push_back(number("grain.radius", FIELD(model.grain.radius), "m", above(0), "disk radius r (sigma = 2 r)"));
+  s.push_back(number("grain.mass", FIELD(model.grain.mass), "kg", above(0), "disk mass m"));
+  s.push_back(number("model.gravity", FIELD(model.gravity), "m/s^2", atLeast(0), "g"));
+  s.push_back(number("model.eta", FIELD(model.wallEta), "", closed(0, 1),
+                     "fraction of the normal kinetic energy lost in a side-wall collision"));
+  s.push_back(onlyFor(A, number("model.epsilon", FIELD(model.exp6.epsilon), "J", above(0), "model A: exp-6 energy scale eps")));
+  s.push_back(onlyFor(A, number("model.alpha", FIELD(model.exp6.alpha), "", above(6), "model A: exp-6 steepness alpha")));
+  s.push_back(onlyFor(B, number("model.normal_stiffness", FIELD(model.hertz.normalStiffness), "N/m^1.5", above(0), "model B: Hertz k_n")));
+  s.push_back(onlyFor(B, number("model.restitution", FIELD(model.hertz.restitution), "", leftOpen(0, 1),
+                                "model B: restitution e of a head-on collision at the reference speed (1: no damping)")));
+  s.push_back(onlyFor(B, number("model.reference_speed", FIELD(model.hertz.referenceSpeed), "m/s", atLeast(0),
+                                "model B: relative normal speed of the calibration collision; 0 means sqrt(g sigma)")));
+  s.push_back(onlyFor(B, boolean("model.tsuji", FIELD(model.hertz.tsujiDamping),
+                                 "model B: Tsuji-type damping ~ delta^(1/4) (e independent of speed, force continuous at contact)")));
+  s.push_back(number("model.settling_drag_rate", FIELD(model.settlingDragRate), "1/s", atLeast(0),
+                     "global viscous drag during settling only (e.g. 100 for disordered model A piles)"));
+  s.push_back(number("model.neighbour_skin", FIELD(model.neighbourSkin), "sigma", leftOpen(0, 1), "neighbour-list skin"));
+  s.push_back(number("model.max_overlap", FIELD(model.maxOverlapFraction), "sigma", open(0, 1),
+                     "a pair overlap beyond this stops the run as a blow-up"));
+  s.push_back(choice("base.type", FIELD(model.base.type),
+                     std::vector<std::pair<std::string, BaseType>>{{"row", BaseType::ImmobileRow}, {"cosine", BaseType::Cosine}},
+                     "corrugation: immobile row of virtual grains, or analytic V0 (1 - cos(2 pi x / sigma)) with a floor"));
+  s.push_back(number("base.amplitude", FIELD(model.base.cosineAmplitude), "J", atLeast(0),
+                     "V0 of the cosine base (default: same barrier as the immobile row)"));
+
+  // [pile]: PileParams, or a state file instead.
+  s.push_back(intList("pile.layers", FIELD(pile.layerCounts), "grains", atLeast(3),
+                      "grains per layer, from the bottom (the paper's 298/300/298/300 from the surface)",
+                      "at least 1 layer, >= 3 grains in every layer"));
+  s.push_back(number("pile.spacing_factor", FIELD(pile.spacingFactor), "", closed(1, 2),
+                     "lattice spacing / sigma (> 1: grains start apart and settle)"));
+  s.push_back(number("pile.displacement_amplitude", FIELD(pile.displacementAmplitude), "m", atLeast(0), "uniform random displacement per axis"));
+  s.push_back(number("pile.velocity_amplitude", FIELD(pile.velocityAmplitude), "m/s", atLeast(0), "uniform random velocity per axis"));
+  s.push_back(number("pile.vacancy_fraction", FIELD(pile.vacancyFraction), "", closed(0, 0.5), "fraction of grains removed at random"));
+  s.push_back(number("pile.size_spread", FIELD(pile.sizeSpread), "", closed(0, 0.2), "radii uniform in r (1 +- spread)"));
+  s.push_back(number("pile.max_initial_overlap", FIELD(pile.maxInitialOverlap), "", rightOpen(0, 0.5),
+                     "largest overlap allowed in the prepared state, as a fraction of the pair's contact distance"));
+  s.push_back(choice("pile.order", FIELD(pile.orderAlongX), std::vector<std::pair<std::string, bool>>{{"layers", false}, {"x", true}},
+                     "grain numbering: layer by layer, or along x across the layers (what integrator.threads = 2 needs); the same pile, other last bits"));
+  s.push_back(text("pile.initial_state", FIELD(initialState),
+                   "CSV of positions and velocities (as written in state_*.csv) instead of the lattice; relative paths from the working directory"));
+
+  // [protocol]: ProtocolParams.
+  s.push_back(number("protocol.settle_time", FIELD(protocol.settleTime), "s", atLeast(0), "longest settling stage before the first tilt (0: none)"));
+  s.push_back(number("protocol.tilt_start", FIELD(protocol.tiltStartDeg), "deg", rightOpen(0, 89), "Theta_0: tilt of the settling stage"));
+  s.push_back(number("protocol.tilt_step", FIELD(protocol.tiltStepDeg), "deg", leftOpen(0, 45), "tilt increment"));
+  s.push_back(number("protocol.tilt_max", FIELD(protocol.tiltMaxDeg), "deg", rightOpen(0, 89), "last tilt tried",
+                     "in [protocol.tilt_start, 89) deg"));
+  s.push_back(number("protocol.t_max", FIELD(protocol.tiltDuration), "s", above(0), "longest evolution at one tilt"));
+  s.push_back(number("protocol.min_time", FIELD(protocol.minTiltDuration), "s", atLeast(0), "no arrest test before this time in a tilt",
+                     "in [0, protocol.t_max] s"));
+  s.push_back(number("protocol.arrest_speed", FIELD(protocol.arrestSpeed), "m/s", atLeast(0),
+                     "motion is arrested when KE < (1/2) sum m v^2 at this speed"));
+  s.push_back(number("protocol.post_onset_time", FIELD(protocol.postOnsetTime), "s", atLeast(0), "evolution after the layer-sliding onset"));
+  s.push_back(number("protocol.check_interval", FIELD(protocol.checkInterval), "s", above(0),
+                     "interval of arrest checks, energy rows and progress", "in (0, protocol.t_max] s"));
+
+  // [observe]: ObserveParams (observables and the events they define) and the D(s) binning.
+  s.push_back(number("observe.sample_interval", FIELD(observe.sampleInterval), "s", above(0), "D(s) sample grid (the paper's tau0)"));
+  s.push_back(choice("observe.displacement", FIELD(observe.displacement),
+                     std::vector<std::pair<std::string, DisplacementMode>>{{"net", DisplacementMode::Net}, {"path", DisplacementMode::PathLength}},
+                     "s: net displacement |r(t) - r(t0)| or path length"));
+  s.push_back(number("observe.path_resolution", FIELD(observe.pathResolution), "s", atLeast(0),
+                     "path-length sampling interval (0: the sample grid)", "in [0, observe.sample_interval] s"));
+  s.push_back(choice("observe.surface", FIELD(observe.surface),
+                     std::vector<std::pair<std::string, SurfaceChoice>>{
+                         {"auto", SurfaceChoice::Auto}, {"lattice", SurfaceChoice::Lattice}, {"geometric", SurfaceChoice::Geometric}},
+                     "surface rule: lattice top row, geometric (uncovered grains), auto = lattice for the perfect lattice"));
+  s.push_back(number("observe.roughness_window", FIELD(observe.roughnessWindow), "s", above(0), "Delta of Eq. 6-7"));
+  s.push_back(integer("observe.roughness_snapshots", FIELD(observe.roughnessSnapshots), closed(2, 1000), "snapshots per window in Eq. 6-7"));
+  s.push_back(choice("observe.roughness_signal", FIELD(observe.roughnessSignal),
+                     std::vector<std::pair<std::string, RoughnessSignal>>{{"top_layer", RoughnessSignal::TopLayerWidth}, {"eq6", RoughnessSignal::Eq6}},
+                     "signal of the t_W detector: top-layer width, or one-snapshot Eq. 6"));
+  s.push_back(number("observe.filter_time", FIELD(observe.filterTime), "s", above(0), "time constant of the filtered roughness"));
+  s.push_back(number("observe.onset_distance", FIELD(observe.onsetDistance), "sigma", above(0), "onset: downslope displacement to pass"));
+  s.push_back(number("observe.onset_quantile", FIELD(observe.onsetQuantile), "", open(0, 1),
+                     "onset: fraction of surface grains that must pass it (0.5: the median)"));
+  s.push_back(number("observe.bin_width", FIELD(binWidth), "m", above(0),
+                     "D(s) bin width (default " + formatNumber(kBinWidthRadiiModelA) + " r for model A, " +
+                         formatNumber(kBinWidthRadiiModelB) + " r for model B)"));
+
+  // [integrator]: IntegratorParams, and the threads of a Verlet step.
+  s.push_back(choice("integrator.method", FIELD(integrator.kind),
+                     std::vector<std::pair<std::string, IntegratorKind>>{{"verlet", IntegratorKind::Verlet}, {"arkode", IntegratorKind::Arkode}},
+                     "fixed-step velocity Verlet or ARKODE explicit RK with error control"));
+  s.push_back(integer("integrator.threads", FIELD(model.threads), closed(1, 2),
+                      "threads of a Verlet step (bitwise the same results; 2 keep the second core busy while a run steps)", "1 or 2"));
+  s.push_back(number("integrator.dt", FIELD(integrator.verlet.timeStep), "s", leftOpen(0, 1e-3), "Verlet step"));
+  s.push_back(text("integrator.table", FIELD(integrator.arkode.table),
+                   "ARKODE Butcher table (e.g. BOGACKI_SHAMPINE_4_2_3, VERNER_8_5_6, FEHLBERG_13_7_8)"));
+  s.push_back(number("integrator.rtol", FIELD(integrator.arkode.relativeTolerance), "", open(0, 1), "ARKODE relative tolerance"));
+  s.push_back(number("integrator.atol_position", FIELD(integrator.arkode.absoluteTolerancePosition), "m", above(0),
+                     "ARKODE absolute tolerance of positions"));
+  s.push_back(number("integrator.atol_velocity", FIELD(integrator.arkode.absoluteToleranceVelocity), "m/s", above(0),
+                     "ARKODE absolute tolerance of velocities"));
+  s.push_back(number("integrator.max_step", FIELD(integrator.arkode.maxStep), "s", above(0),
+                     "ARKODE largest step (a tenth of the shortest contact time)"));
+  s.push_back(number("integrator.fixed_step", FIELD(integrator.arkode.fixedStep), "s", atLeast(0),
+                     "ARKODE fixed step without error control (0: adaptive); for convergence studies",
+                     "in [0, integrator.max_step] s"));
+
+  // [output], [checkpoint]: what the run writes.
+  s.push_back(boolean("output.snapshots", FIELD(output.snapshots), "write extended-XYZ snapshots at each tilt's end and at the onset"));
+  s.push_back(number("checkpoint.interval", FIELD(protocol.checkpointInterval), "s", atLeast(0),
+                     "checkpoints inside a stage every this much simulated time, a whole multiple of protocol.check_interval "
+                     "(0: at the end of settling and of every tilt only)"));
+  return s;
+}
+
+#undef FIELD
+
+std::size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+bool Range::contains(double value) const {
+  if (!std::isfinite(value)) return false;
+  if (lo && (loOpen ? !(value > *lo) : !(value >= *lo))) return false;
+  if (hi && (hiOpen ? !(value < *hi) : !(value <= *hi))) return false;
+  return true;
+}
+
+std::string Range::text() const {
+  if (lo && hi)
+    return "in " + std::string(loOpen ? "(" : "[") + formatNumber(*lo) + ", " + formatNumber(*hi) + (hiOpen ? ")" : "]");
+  if (lo) return (loOpen ? "> " : ">= ") + formatNumber(*lo);
+  if (hi) return (hiOpen ? "< " : "<= ") + formatNumber(*hi);
+  return "";
+}
+
+std::string KeySpec::allowed() const {
+  if (!rangeNote.empty()) return rangeNote;
+  if (!choices.empty()) {
+    std::string list;
+    for (const auto& c : choices) list += (list.empty() ? "" : " | ") + c;
+    return list;
+  }
+  const std::string r = range.text();
+  if (r.empty() || unit.empty()) return r;
+  return r + " " + unit;
+}
+
+const std::vector<KeySpec>& schema() {
+  static const std::vector<KeySpec> table = buildSchema();
+  return table;
+}
+
+const KeySpec* findKey(const std::string& key) {
+  for (const KeySpec& k : schema())
+    if (k.key == key) return &k;
+  return nullptr;
+}
+
+const std::vector<RenamedKey>& renamedKeys() {
+  static const std::vector<RenamedKey> table = {
+      {"prepare.settle_time", "protocol.settle_time"},
+      {"prepare.drag_rate", "model.settling_drag_rate"},
+      {"numerics.neighbour_skin", "model.neighbour_skin"},
+      {"numerics.max_overlap", "model.max_overlap"},
+      {"numerics.threads", "integrator.threads"},
+      {"events.roughness", "observe.roughness_signal"},
+      {"events.filter_time", "observe.filter_time"},
+      {"events.onset_distance", "observe.onset_distance"},
+      {"events.onset_quantile", "observe.onset_quantile"},
+  };
+  return table;
+}
+
+std::string suggestKey(const std::string& unknown) {
+  std::string best;
+  std::size_t bestDistance = 1000;
+  for (const KeySpec& k : schema()) {
+    const std::size_t d = editDistance(unknown, k.key);
+    if (d < bestDistance) bestDistance = d, best = k.key;
+  }
+  return bestDistance <= std::max<std::size_t>(3, unknown.size() / 3) ? best : "";
+}
+
+RunConfig builtInDefaults(ModelType type, double grainRadius) {
+  RunConfig d;
+  d.model.type = type;
+  d.model.grain.radius = grainRadius;
+  if (type == ModelType::B) d.model.wallEta = 0.0;  // model B: elastic side walls (the struct holds A's)
+  d.binWidth = (type == ModelType::A ? kBinWidthRadiiModelA : kBinWidthRadiiModelB) * grainRadius;
+  return d;
+}
+
+json builtInDefault(const KeySpec& spec, ModelType type) {
+  return spec.get(builtInDefaults(type, GrainParams{}.radius));
+}
+
+std::string formatValue(const json& value) {
+  if (value.is_number_float()) return formatNumber(value.get<double>());
+  if (value.is_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < value.size(); ++i) out += (i ? ", " : "") + formatValue(value[i]);
+    return out + "]";
+  }
+  return value.dump();
+}
+
+}  // namespace grainpile::app
