@@ -56,3 +56,13 @@ if(TARGET grainpile_app)
       ${GRAINPILE_TEST_MPIEXEC})
   set_tests_properties(cli_ensemble PROPERTIES TIMEOUT 600)
 endif()
+
+# The configuration schema: every key a message names is in it, and docs/keys.md is what
+# `grainpile keys --markdown` prints (regenerate: grainpile keys --markdown > docs/keys.md).
+if(TARGET grainpile_app)
+  add_test(NAME config_message_keys
+    COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_message_keys.py $<TARGET_FILE:grainpile_app> ${CMAKE_SOURCE_DIR})
+  add_test(NAME config_docs_keys_current
+    COMMAND bash -c "\"$0\" keys --markdown | diff -u \"$1\" - || { echo \"docs/keys.md is out of date: run grainpile keys --markdown > docs/keys.md\"; exit 1; }"
+      $<TARGET_FILE:grainpile_app> ${CMAKE_SOURCE_DIR}/docs/keys.md)
+endif()

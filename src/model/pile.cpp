@@ -186,7 +186,7 @@ Pile makePile(double boxWidth, const GrainParams& grain, std::vector<double> rad
               std::vector<double> mass, const State& initial, double maxInitialOverlap) {
   grain.validate();
   requireParam(std::isfinite(boxWidth) && boxWidth > 0 && boxWidth <= kMaxBoxDiameters * 2 * grain.radius,
-               "pile.box_width", boxWidth, "in (0, 1e6 grain diameters] m");
+               "pile box width", boxWidth, "in (0, 1e6 grain diameters] m");
   const std::size_t n = initial.grainCount;
   if (radius.size() != n || mass.size() != n)
     throw ConfigError("pile: radius and mass lists must have one entry per grain");
