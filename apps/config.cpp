@@ -362,7 +362,6 @@ RunConfig finishConfig(const toml::value& root, const std::string& preset, const
   if (!renamed.empty()) {
     json& record = c.resolved["deprecated_keys"];
     for (const RenamedKey& r : renamed) record[r.oldKey] = r.newKey;
-    noteRenamed(renamed, "the configuration");
   }
   return c;
 }
@@ -412,6 +411,7 @@ RunConfig loadConfigText(const std::string& preset, const std::string& text, con
   renameOldKeys(layer, name, renamed);
   mergeInto(root, layer);
   applySets(root, sets, renamed);
+  noteRenamed(renamed, "the configuration");
   return finishConfig(root, preset, name, false, renamed);
 }
 
@@ -431,6 +431,7 @@ RunConfig loadConfig(const std::string& preset, const std::optional<std::string>
     mergeInto(root, layer);
   }
   applySets(root, sets, renamed);
+  noteRenamed(renamed, "the configuration");
   return finishConfig(root, preset, file, false, renamed);
 }
 
@@ -446,6 +447,7 @@ RunConfig configFromResolved(const json& resolved) {
   toml::value saved = fromJson(keys, "");
   std::vector<RenamedKey> renamed;
   renameOldKeys(saved, "the saved configuration", renamed);
+  noteRenamed(renamed, "the saved configuration");
   toml::value root = presetTable(preset);
   mergeInto(root, saved);
   RunConfig c = finishConfig(root, preset, file, true, {});
@@ -455,7 +457,6 @@ RunConfig configFromResolved(const json& resolved) {
                       resolved.dump() + ")");
   // A configuration saved with old key names keeps them: the run's summary and checkpoints
   // go on naming one configuration.
-  noteRenamed(renamed, "the saved configuration");
   c.resolved = resolved;
   return c;
 }

@@ -99,7 +99,7 @@ class Run:
         default_width = (1.6 if self.model == "A" else 2.0) * self.radius
         self.bin_width = cfg.get("observe", {}).get("bin_width") or default_width
         self.bin_radii = self.bin_width / self.radius
-        self.detector = cfg.get("events", {}).get("roughness", "top_layer")
+        self.detector = cfg.get("observe", {}).get("roughness_signal") or cfg.get("events", {}).get("roughness", "top_layer")
         self.theta_aval = self.summary.get("theta_aval_deg")
         self.t_aval = self.summary.get("t_aval_s")
         self.status = self.summary.get("status", "?")

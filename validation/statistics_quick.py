@@ -42,7 +42,7 @@ def main():
     with tempfile.TemporaryDirectory() as work:
         work = Path(work)
         literal = {**study.COMMON, **study.MODELS["A_eta0.95"], **study.MAP_POINTS["literal"],
-                   "protocol.tilt_max": "20", "protocol.t_max": "0.05", "prepare.settle_time": "0.05"}
+                   "protocol.tilt_max": "20", "protocol.t_max": "0.05", "protocol.settle_time": "0.05"}
         runs = ensemble(exe, work / "literal", literal, 2)
         moved = [(m.summary["seed"], t, max(m.at_end(t)))
                  for m in runs for t in m.tilts if m.at_end(t) and max(m.at_end(t)) >= LITERAL_MAX_S]

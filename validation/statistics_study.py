@@ -42,7 +42,7 @@ COMMON = {
     "protocol.tilt_max": "40",
     "protocol.t_max": "0.25",
     "protocol.post_onset_time": "0.05",
-    "prepare.settle_time": "0.3",
+    "protocol.settle_time": "0.3",
     "output.snapshots": "false",
     "integrator.method": "verlet",
     "integrator.dt": "2e-6",
@@ -59,7 +59,7 @@ MODELS = {
 # Preparations. "literal" is the paper read literally: the touching lattice on the immobile
 # row, each seed a 1e-6 m (5e-4 sigma) random displacement of it, no settling drag.
 LITERAL = {"pile.spacing_factor": "1.0", "pile.displacement_amplitude": "1e-6",
-           "prepare.drag_rate": "0", "base.type": "row"}
+           "model.settling_drag_rate": "0", "base.type": "row"}
 DEFAULT_V0 = 5.8e-7  # the cosine base amplitude that gives the immobile row's barrier [J]
 
 
@@ -135,7 +135,7 @@ CLOSEST_PREP = "spread0.07"
 # closest preparation: does what the study pile found hold at full size, and at the
 # paper's step?
 FULL = {**COMMON, "pile.layers": "[300,298,300,298]", "protocol.t_max": "1.0",
-        "protocol.post_onset_time": "0.1", "prepare.settle_time": "0.5"}
+        "protocol.post_onset_time": "0.1", "protocol.settle_time": "0.5"}
 # (preparation, integrator settings, seeds): the closest preparation of the study pile at
 # the study's step, at the paper's and with ARKODE, then smaller size spreads (the full
 # pile, with its 1 s tilts, slid at a lower angle than the study pile).

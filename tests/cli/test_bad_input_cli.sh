@@ -29,7 +29,7 @@ expect_error() {
 }
 
 # A good state file to spoil: initial-state files must name the line of every defect.
-"$bin" run --quiet --out "$work/good" --set "pile.layers=[10, 9]" --set prepare.settle_time=0.0 --set protocol.tilt_max=10.0 --set protocol.tilt_start=10.0 > /dev/null
+"$bin" run --quiet --out "$work/good" --set "pile.layers=[10, 9]" --set protocol.settle_time=0.0 --set protocol.tilt_max=10.0 --set protocol.tilt_start=10.0 > /dev/null
 good=$work/good/state_initial.csv
 # Spoiled copies, all made by one python3 (its start-up is slow on a busy machine).
 python3 - "$good" "$work" <<'PY'
@@ -99,17 +99,20 @@ expect_error dt-arkode "integrator.dt applies to integrator.method = \"verlet\" 
 expect_error rtol-fixed "integrator.rtol has no effect with integrator.fixed_step > 0" --set integrator.method=arkode --set integrator.fixed_step=1e-6 --set integrator.rtol=1e-8
 expect_error path-net "observe.path_resolution applies to observe.displacement = \"path\" only" --set observe.path_resolution=0.00125
 expect_error amplitude-row "base.amplitude applies to base.type = \"cosine\" only" --set base.amplitude=1e-6
-expect_error drag-no-settle "prepare.drag_rate acts during settling only" --set prepare.settle_time=0.0 --set prepare.drag_rate=50.0
+expect_error drag-no-settle "model.settling_drag_rate acts during settling only" --set protocol.settle_time=0.0 --set model.settling_drag_rate=50.0
 expect_error tsuji-speed "model.reference_speed has no effect with model.tsuji = true" --set model.type=B --set model.tsuji=true --set model.reference_speed=0.2
 expect_error state-and-lattice "pile.spacing_factor has no effect with pile.initial_state" --set "pile.initial_state=\"$good\"" --set pile.spacing_factor=1.1
-expect_error onset-unreachable "events.onset_distance = 50.* can never be reached" --set events.onset_distance=50.0
+expect_error onset-unreachable "observe.onset_distance = 50.* can never be reached" --set observe.onset_distance=50.0
 expect_error window-long "observe.roughness_window is longer than protocol.t_max" --set protocol.t_max=0.01 --set protocol.min_time=0.0 --set protocol.check_interval=0.001
 expect_error checkpoint-multiple "checkpoint.interval must be 0 or a whole multiple of protocol.check_interval = 0.001 s (got 0.0125 s)" --set checkpoint.interval=0.0125
 expect_error checkpoint-negative "checkpoint.interval must be >= 0 s" --set checkpoint.interval=-1.0
 expect_error checkpoint-type "checkpoint.interval must be a number" --set checkpoint.interval=often
-expect_error threads-range "numerics.threads must be 1 or 2 (got 3)" --set numerics.threads=3
-expect_error threads-layers "numerics.threads = 2 needs pile.order = \"x\"" --set numerics.threads=2
-expect_error threads-arkode "numerics.threads applies to integrator.method = \"verlet\" only" --set integrator.method=arkode --set numerics.threads=2 --set pile.order=x
+expect_error threads-range "integrator.threads must be 1 or 2 (got 3)" --set integrator.threads=3
+# An old key name is read as the new one, with a note naming both.
+expect_error old-name "note: the configuration names numerics.threads, which is now integrator.threads" --set numerics.threads=3
+expect_error old-name-range "integrator.threads must be 1 or 2 (got 3)" --set numerics.threads=3
+expect_error threads-layers "integrator.threads = 2 needs pile.order = \"x\"" --set integrator.threads=2
+expect_error threads-arkode "integrator.threads applies to integrator.method = \"verlet\" only" --set integrator.method=arkode --set integrator.threads=2 --set pile.order=x
 expect_error order-value "pile.order must be one of" --set pile.order=columns
 expect_error state-and-order "pile.order has no effect with pile.initial_state" --set "pile.initial_state=\"$good\"" --set pile.order=x
 
@@ -121,7 +124,7 @@ blowup() {
   shift 2
   local out=$work/blow-$name
   set +e
-  "$bin" run --quiet --out "$out" --set "pile.layers=[20, 19, 20, 19]" --set prepare.settle_time=0.03 \
+  "$bin" run --quiet --out "$out" --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.03 \
     --set checkpoint.interval=0.005 "$@" > "$work/err.txt" 2>&1
   local code=$?
   set -e
@@ -142,7 +145,7 @@ PY
 if [ "$part" = blowup ] || [ "$part" = all ]; then
   blowup energy "kinetic energy .* exceeds the limit" --set model.type=B --set integrator.dt=1e-3 --set checkpoint.interval=0.002
   blowup box "grain left the box" --set integrator.dt=3e-4
-  blowup box-threads "grain left the box" --set integrator.dt=3e-4 --set numerics.threads=2 --set pile.order=x
+  blowup box-threads "grain left the box" --set integrator.dt=3e-4 --set integrator.threads=2 --set pile.order=x
 fi
 
 if [ "$failures" -ne 0 ]; then

@@ -18,7 +18,7 @@ ok() { echo "ok: $*"; }
 
 # Members of about half a CPU second each: the quick pile, settled for 0.1 s only, tilted
 # from 26 degrees in 0.05 s tilts up to 36 (most slide at 30).
-short=(--set prepare.settle_time=0.1 --set protocol.tilt_start=26.0 --set protocol.t_max=0.05
+short=(--set protocol.settle_time=0.1 --set protocol.tilt_start=26.0 --set protocol.t_max=0.05
   --set protocol.post_onset_time=0.01 --set protocol.tilt_max=36.0)
 ensemble=(ensemble --seeds 4 --grid model.eta=0.95,0.5 "${short[@]}" --quiet)
 

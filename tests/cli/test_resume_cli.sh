@@ -16,7 +16,7 @@ fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
 # A small quick pile, settled briefly and tilted from 28 degrees to its slide, with
 # checkpoints every 10 ms of simulated time.
-args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set prepare.settle_time=0.03 --set protocol.tilt_start=26.0
+args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.03 --set protocol.tilt_start=26.0
       --set protocol.t_max=0.04 --set protocol.min_time=0.02 --set protocol.post_onset_time=0.01
       --set checkpoint.interval=0.01 --set output.snapshots=true)
 if [ "$method" = verlet ]; then

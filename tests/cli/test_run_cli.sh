@@ -74,8 +74,8 @@ python3 "$(dirname "$0")/compare_runs.py" "$work/run" "$work/run2" || fail "two 
 
 # Two threads (numbered along x) give bitwise the one-thread outputs of the same numbering.
 "$bin" run --quiet --out "$work/x1" "${short[@]}" --set pile.order=x > /dev/null
-"$bin" run --quiet --out "$work/x2" "${short[@]}" --set pile.order=x --set numerics.threads=2 > /dev/null
-python3 "$(dirname "$0")/compare_runs.py" --except-config numerics.threads "$work/x1" "$work/x2" ||
+"$bin" run --quiet --out "$work/x2" "${short[@]}" --set pile.order=x --set integrator.threads=2 > /dev/null
+python3 "$(dirname "$0")/compare_runs.py" --except-config integrator.threads "$work/x1" "$work/x2" ||
   fail "two threads differ from one"
 
 # A run restarted from a state file it wrote reproduces the settled pile.

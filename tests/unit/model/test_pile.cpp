@@ -100,7 +100,7 @@ TEST_CASE("Bad model parameters are refused naming the parameter and its range",
   CHECK_THROWS_WITH(model::System(p, pile), Catch::Contains("model.alpha"));
   p = ModelParams{};
   p.settlingDragRate = -1;
-  CHECK_THROWS_WITH(model::System(p, pile), Catch::Contains("prepare.drag_rate"));
+  CHECK_THROWS_WITH(model::System(p, pile), Catch::Contains("model.settling_drag_rate"));
 }
 
 TEST_CASE("Blow-ups stop with the time, the grain and the cause", "[model]") {
