@@ -128,8 +128,8 @@ void noteRenamed(const std::vector<RenamedKey>& renamed, const std::string& what
   const std::lock_guard<std::mutex> lock(mutex);
   for (const RenamedKey& r : renamed)
     if (noted.insert(r.oldKey).second)
-      std::cerr << "grainpile: note: " << what << " names " << r.oldKey << ", which is now " << r.newKey
-                << " (read as " << r.newKey << ")" << std::endl;
+      std::cerr << "grainpile: note: " << r.oldKey << " (in " << what << ") is the old name of " << r.newKey
+                << "; read as " << r.newKey << std::endl;
 }
 
 std::string tomlTypeName(const toml::value& v) {
@@ -459,6 +459,14 @@ RunConfig configFromResolved(const json& resolved) {
   // go on naming one configuration.
   c.resolved = resolved;
   return c;
+}
+
+bool sameConfiguration(const json& a, const json& b) {
+  if (!a.is_object() || !b.is_object()) return a == b;
+  json x = renameOldKeys(a), y = renameOldKeys(b);
+  x.erase("deprecated_keys");
+  y.erase("deprecated_keys");
+  return x == y;
 }
 
 }  // namespace grainpile::app

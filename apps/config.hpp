@@ -60,4 +60,8 @@ RunConfig loadConfigText(const std::string& preset, const std::string& text, con
  */
 RunConfig configFromResolved(const nlohmann::json& resolved);
 
+/// Whether two resolved configurations describe the same run: equal once old key names are
+/// read as the new ones, whatever their "deprecated_keys" records say.
+bool sameConfiguration(const nlohmann::json& a, const nlohmann::json& b);
+
 }  // namespace grainpile::app

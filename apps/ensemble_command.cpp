@@ -20,6 +20,7 @@
 #include <sstream>
 #include <thread>
 
+#include "config.hpp"
 #include "ensemble_member.hpp"
 #include "ensemble_mpi.hpp"
 #include "ensemble_plan.hpp"
@@ -141,7 +142,7 @@ Scan scanMembers(const EnsemblePlan& plan, const fs::path& out, bool retryFailed
       summary = json::parse(in, nullptr, false);
     }
     const json config = summary.is_object() && summary.contains("config") ? summary["config"] : json(nullptr);
-    if (config != m.resolved) {
+    if (!sameConfiguration(config, m.resolved)) {
       const std::string key = firstDifference(config, m.resolved);
       throw ConfigError((out / m.directory).string() + " was run with another configuration" +
                         (key.empty() ? "" : " (" + key + " differs)") +

@@ -109,7 +109,7 @@ expect_error checkpoint-negative "checkpoint.interval must be >= 0 s" --set chec
 expect_error checkpoint-type "checkpoint.interval must be a number" --set checkpoint.interval=often
 expect_error threads-range "integrator.threads must be 1 or 2 (got 3)" --set integrator.threads=3
 # An old key name is read as the new one, with a note naming both.
-expect_error old-name "note: the configuration names numerics.threads, which is now integrator.threads" --set numerics.threads=3
+expect_error old-name "note: numerics.threads (in the configuration) is the old name of integrator.threads" --set numerics.threads=3
 expect_error old-name-range "integrator.threads must be 1 or 2 (got 3)" --set numerics.threads=3
 expect_error threads-layers "integrator.threads = 2 needs pile.order = \"x\"" --set integrator.threads=2
 expect_error threads-arkode "integrator.threads applies to integrator.method = \"verlet\" only" --set integrator.method=arkode --set integrator.threads=2 --set pile.order=x

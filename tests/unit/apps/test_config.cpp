@@ -289,6 +289,10 @@ TEST_CASE("A saved configuration reads back the same, with old or new names", "[
   // A configuration that used an old name keeps its record.
   const RunConfig withRecord = load({"numerics.threads=2", "pile.order=\"x\""});
   CHECK(configFromResolved(withRecord.resolved).resolved == withRecord.resolved);
+  // The same run, whatever names it was saved with (an ensemble member from an earlier version).
+  CHECK(sameConfiguration(old, current.resolved));
+  CHECK(sameConfiguration(withRecord.resolved, load({"integrator.threads=2", "pile.order=\"x\""}).resolved));
+  CHECK_FALSE(sameConfiguration(withRecord.resolved, current.resolved));
   // An edited one is refused.
   json edited = current.resolved;
   edited["protocol"]["t_max"] = "long";
