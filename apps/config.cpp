@@ -279,7 +279,7 @@ void checkCombinations(const Reader& r, const RunConfig& c) {
       for (const char* k : {"integrator.rtol", "integrator.atol_position", "integrator.atol_velocity"})
         if (r.userSet(k)) refuse(k, "has no effect with integrator.fixed_step > 0 (the error control is off)");
   }
-  if (c.observe.displacement == protocol::DisplacementMode::Net && r.userSet("observe.path_resolution"))
+  if (findKey("observe.displacement")->get(c) == "net" && r.userSet("observe.path_resolution"))
     refuse("observe.path_resolution", "applies to observe.displacement = \"path\" only (it is \"net\")");
   if (c.model.threads == 2 && c.initialState.empty() && !c.pile.orderAlongX)
     refuse("integrator.threads", "= 2 needs pile.order = \"x\": numbered layer by layer, the two threads' grains interleave along every layer and the step runs about 2 times slower than with one thread");
