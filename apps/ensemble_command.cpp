@@ -26,6 +26,7 @@
 #include "ensemble_report.hpp"
 #include "exit_code.hpp"
 #include "grainpile/core/error.hpp"
+#include "run_directory.hpp"
 
 extern char** environ;
 
@@ -135,11 +136,8 @@ Scan scanMembers(const EnsemblePlan& plan, const fs::path& out, bool retryFailed
       scan.todo.push_back(m.index);
       continue;
     }
-    json summary;
-    {
-      std::ifstream in(dir / "summary.json");
-      summary = json::parse(in, nullptr, false);
-    }
+    // memberStatus found the summary readable.
+    const json summary = RunDirectory(dir).readSummary();
     const json config = summary.is_object() && summary.contains("config") ? summary["config"] : json(nullptr);
     if (config != m.resolved) {
       const std::string key = firstDifference(config, m.resolved);

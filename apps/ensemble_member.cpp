@@ -20,6 +20,7 @@
 #include "exit_code.hpp"
 #include "grainpile/core/error.hpp"
 #include "run_command.hpp"
+#include "run_directory.hpp"
 
 extern char** environ;
 
@@ -36,16 +37,6 @@ double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-json readJson(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw Error("cannot open " + path.string());
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    throw Error(path.string() + ": not valid JSON (" + e.what() + ")");
-  }
-}
-
 void writeJsonAtomically(const fs::path& path, const json& j) {
   const fs::path tmp = path.string() + ".tmp";
   {
@@ -54,54 +45,6 @@ void writeJsonAtomically(const fs::path& path, const json& j) {
     if (!out) throw Error("cannot write " + tmp.string());
   }
   fs::rename(tmp, path);
-}
-
-/// A CSV table as written by `grainpile run`: '#' lines, then a header, then rows.
-struct CsvTable {
-  fs::path path;
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-
-  std::size_t column(const std::string& name) const {
-    for (std::size_t i = 0; i < header.size(); ++i)
-      if (header[i] == name) return i;
-    throw Error(path.string() + ": no column '" + name + "'");
-  }
-  double number(std::size_t row, std::size_t col) const {
-    const std::string& text = rows[row].at(col);
-    char* end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || *end != '\0')
-      throw Error(path.string() + ": '" + text + "' in column " + header[col] + " is not a number");
-    return v;
-  }
-};
-
-CsvTable readCsv(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw Error("cannot open " + path.string());
-  CsvTable table;
-  table.path = path;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line.front() == '#') continue;
-    std::vector<std::string> fields;
-    std::string field;
-    std::istringstream stream(line);
-    while (std::getline(stream, field, ',')) fields.push_back(field);
-    if (line.back() == ',') fields.emplace_back();
-    if (table.header.empty()) {
-      table.header = std::move(fields);
-    } else {
-      if (fields.size() != table.header.size())
-        throw Error(path.string() + ": a row has " + std::to_string(fields.size()) + " fields, the header " +
-                    std::to_string(table.header.size()));
-      table.rows.push_back(std::move(fields));
-    }
-  }
-  if (table.header.empty()) throw Error(path.string() + ": no header row");
-  return table;
 }
 
 std::optional<double> optionalNumber(const json& j, const std::string& key) {
@@ -167,19 +110,11 @@ MemberRecord recordFromJson(const json& j) {
   return r;
 }
 
-std::string memberStatus(const fs::path& dir) {
-  const fs::path path = dir / "summary.json";
-  if (!fs::exists(path)) return "";
-  try {
-    const json summary = readJson(path);
-    return summary.value("status", "");
-  } catch (const Error&) {
-    return "";
-  }
-}
+std::string memberStatus(const fs::path& dir) { return RunDirectory(dir).status(); }
 
 MemberRecord readMemberRecord(const fs::path& dir, std::size_t index) {
-  const json summary = readJson(dir / "summary.json");
+  const RunDirectory run(dir);
+  const json summary = run.readSummary();
   MemberRecord r;
   r.index = index;
   r.status = summary.value("status", "");
@@ -189,7 +124,7 @@ MemberRecord readMemberRecord(const fs::path& dir, std::size_t index) {
     return r;
   }
   if (r.status != "completed")
-    throw Error((dir / "summary.json").string() + ": status is \"" + r.status + "\", not completed or failed");
+    throw Error(run.file(run_files::kSummary).string() + ": status is \"" + r.status + "\", not completed or failed");
   r.thetaAvalDeg = optionalNumber(summary, "theta_aval_deg");
   r.tAval = optionalNumber(summary, "t_aval_s");
   r.tW = optionalNumber(summary, "t_W_at_aval_s");
@@ -201,28 +136,22 @@ MemberRecord readMemberRecord(const fs::path& dir, std::size_t index) {
     if (!r.tiltBelowDeg || tilt > *r.tiltBelowDeg) r.tiltBelowDeg = tilt;
   }
   if (r.tiltBelowDeg) {
-    const CsvTable grid = readCsv(dir / "displacements.csv");
-    const std::size_t cTilt = grid.column("tilt_deg"), cTime = grid.column("time_s"), cS = grid.column("s_m");
+    const DisplacementRows grid = run.readDisplacements();
     std::vector<std::size_t> rows;
-    for (std::size_t i = 0; i < grid.rows.size(); ++i)
-      if (std::abs(grid.number(i, cTilt) - *r.tiltBelowDeg) <= kTiltMatchDeg) rows.push_back(i);
-    for (const std::size_t i : rows) {
-      const double t = grid.number(i, cTime);
-      if (!r.timeBelow || t > *r.timeBelow) r.timeBelow = t;
-    }
+    for (std::size_t i = 0; i < grid.s.size(); ++i)
+      if (std::abs(grid.tiltDeg[i] - *r.tiltBelowDeg) <= kTiltMatchDeg) rows.push_back(i);
     for (const std::size_t i : rows)
-      if (grid.number(i, cTime) == *r.timeBelow) r.sBelow.push_back(grid.number(i, cS));
+      if (!r.timeBelow || grid.time[i] > *r.timeBelow) r.timeBelow = grid.time[i];
+    for (const std::size_t i : rows)
+      if (grid.time[i] == *r.timeBelow) r.sBelow.push_back(grid.s[i]);
   }
   // After onset: the surface grains' s at the end of the avalanche tilt.
   if (r.thetaAvalDeg) {
-    const CsvTable events = readCsv(dir / "displacement_events.csv");
-    const std::size_t cTilt = events.column("tilt_deg"), cTime = events.column("time_s"),
-                      cTag = events.column("tag"), cS = events.column("s_m");
-    for (std::size_t i = 0; i < events.rows.size(); ++i) {
-      if (events.rows[i][cTag] != "end" || std::abs(events.number(i, cTilt) - *r.thetaAvalDeg) > kTiltMatchDeg)
-        continue;
-      r.timeAfter = events.number(i, cTime);
-      r.sAfter.push_back(events.number(i, cS));
+    const DisplacementRows events = run.readDisplacementEvents();
+    for (std::size_t i = 0; i < events.s.size(); ++i) {
+      if (events.tag[i] != "end" || std::abs(events.tiltDeg[i] - *r.thetaAvalDeg) > kTiltMatchDeg) continue;
+      r.timeAfter = events.time[i];
+      r.sAfter.push_back(events.s[i]);
     }
   }
   return r;
@@ -248,7 +177,7 @@ void MemberProcesses::launch(std::size_t index) {
   const fs::path dir = outDir_ / m.directory;
   fs::create_directories(dir.parent_path());
   // A summary.json that is not "completed" belongs to an attempt that is being replaced.
-  fs::remove(dir / "summary.json");
+  fs::remove(dir / run_files::kSummary);
   const fs::path log = logPath(dir);
 
   std::vector<std::string> args = {"grainpile", "ensemble-member"};
@@ -340,10 +269,10 @@ MemberRecord MemberProcesses::finish(std::size_t index, int waitStatus, double w
     // interrupted member stays "running" and is run again.
     if (status == "running" && !interrupted) {
       try {
-        json summary = readJson(dir / "summary.json");
+        json summary = RunDirectory(dir).readSummary();
         summary["status"] = "failed";
         summary["error"] = r.error;
-        writeJsonAtomically(dir / "summary.json", summary);
+        writeJsonAtomically(dir / run_files::kSummary, summary);
       } catch (const std::exception&) {
         // The record says failed; the directory keeps what it had.
       }

@@ -1,14 +1,12 @@
 #include "state_io.hpp"
 
-#include <algorithm>
-#include <cctype>
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
+#include <vector>
 
+#include "csv_table.hpp"
 #include "grainpile/core/error.hpp"
 
 namespace fs = std::filesystem;
@@ -43,69 +41,50 @@ void writeStateCsv(const fs::path& path, const State& s, const model::System& sy
   });
 }
 
-namespace {
-
-/// Parses a whole cell as a finite double.
-bool parseNumber(const std::string& cell, double& value) {
-  if (cell.empty() || std::isspace(static_cast<unsigned char>(cell.front()))) return false;
-  char* end = nullptr;
-  errno = 0;
-  value = std::strtod(cell.c_str(), &end);
-  return end == cell.c_str() + cell.size() && std::isfinite(value);
-}
-
-}  // namespace
-
 model::Pile readStateCsv(std::istream& in, const std::string& name, const GrainParams& grain, double maxOverlap) {
   const std::string where = "pile.initial_state: " + name;
   auto refuse = [&](std::size_t line, const std::string& what) {
     throw ConfigError(where + " line " + std::to_string(line) + ": " + what);
   };
   grain.validate();
-  std::string line;
-  std::size_t lineNo = 0;
+  CsvTable table;
+  try {
+    table = CsvTable::parse(in, name);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("pile.initial_state: ") + e.what());
+  }
   double boxWidth = NAN;
+  for (const CsvTable::Comment& comment : table.comments()) {
+    const std::string& line = comment.text;
+    const auto pos = line.find("box_width_m=");
+    if (pos == std::string::npos) continue;
+    const auto end = line.find(' ', pos);
+    const std::string value = line.substr(pos + 12, end == std::string::npos ? std::string::npos : end - pos - 12);
+    const auto parsed = parseCsvNumber(value);
+    if (!parsed || !std::isfinite(*parsed) || *parsed <= 0)
+      refuse(comment.number, "box_width_m must be a number > 0 (got \"" + value + "\")");
+    boxWidth = *parsed;
+  }
+  static const std::vector<std::string> kHeader = {"x_m", "y_m", "vx_m_s", "vy_m_s", "radius_m", "mass_kg"};
+  if (table.hasHeader() && table.header().fields != kHeader)
+    refuse(table.header().number, "expected the header x_m,y_m,vx_m_s,vy_m_s,radius_m,mass_kg");
   std::vector<double> cols[6];
   std::vector<std::size_t> lineOf;  // line number of each grain
-  bool header = false;
-  while (std::getline(in, line)) {
-    ++lineNo;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    if (line[0] == '#') {
-      const auto pos = line.find("box_width_m=");
-      if (pos != std::string::npos) {
-        const std::string value = line.substr(pos + 12, line.find(' ', pos) == std::string::npos
-                                                             ? std::string::npos
-                                                             : line.find(' ', pos) - pos - 12);
-        if (!parseNumber(value, boxWidth) || boxWidth <= 0)
-          refuse(lineNo, "box_width_m must be a number > 0 (got \"" + value + "\")");
-      }
-      continue;
+  for (const CsvTable::Line& row : table.rows()) {
+    if (row.fields.size() != 6)
+      refuse(row.number, "expected 6 columns (got " + std::to_string(row.fields.size()) + ")");
+    for (std::size_t c = 0; c < 6; ++c) {
+      const std::string& cell = row.fields[c];
+      const auto v = parseCsvNumber(cell);
+      if (!v || !std::isfinite(*v))
+        refuse(row.number, "column " + std::to_string(c + 1) + " is not a finite number (\"" + cell + "\")");
+      cols[c].push_back(*v);
     }
-    if (!header) {
-      if (line != "x_m,y_m,vx_m_s,vy_m_s,radius_m,mass_kg")
-        refuse(lineNo, "expected the header x_m,y_m,vx_m_s,vy_m_s,radius_m,mass_kg");
-      header = true;
-      continue;
-    }
-    const std::size_t commas = std::size_t(std::count(line.begin(), line.end(), ','));
-    if (commas != 5) refuse(lineNo, "expected 6 columns (got " + std::to_string(commas + 1) + ")");
-    std::stringstream row(line);
-    std::string cell;
-    for (int c = 0; c < 6; ++c) {
-      if (!std::getline(row, cell, ',')) cell.clear();
-      double v = 0.0;
-      if (!parseNumber(cell, v))
-        refuse(lineNo, "column " + std::to_string(c + 1) + " is not a finite number (\"" + cell + "\")");
-      cols[c].push_back(v);
-    }
-    lineOf.push_back(lineNo);
+    lineOf.push_back(row.number);
   }
-  if (in.bad()) throw ConfigError(where + ": read error");
   if (!std::isfinite(boxWidth))
     throw ConfigError(where + " has no \"# ... box_width_m=<L>\" line");
-  if (!header) throw ConfigError(where + " has no header line x_m,y_m,vx_m_s,vy_m_s,radius_m,mass_kg");
+  if (!table.hasHeader()) throw ConfigError(where + " has no header line x_m,y_m,vx_m_s,vy_m_s,radius_m,mass_kg");
   const std::size_t n = cols[0].size();
   if (n < 3) throw ConfigError(where + ": at least 3 grains are needed (got " + std::to_string(n) + ")");
   const double sigma = 2 * grain.radius;

@@ -1,0 +1,128 @@
+#include "run_directory.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "grainpile/core/constants.hpp"
+#include "grainpile/core/error.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace grainpile::app {
+
+namespace {
+
+/// Grain radius assumed when the run does not say [m] (docs/physics.md, "The pile").
+constexpr double kDefaultRadius = 1e-3;
+
+/// summary[a][b] when it exists, else null.
+const json* member(const json& summary, const char* a, const char* b) {
+  if (!summary.is_object() || !summary.contains("config")) return nullptr;
+  const json& config = summary["config"];
+  if (!config.is_object() || !config.contains(a) || !config[a].is_object() || !config[a].contains(b)) return nullptr;
+  return &config[a][b];
+}
+
+}  // namespace
+
+const std::vector<std::string>& run_files::checkpointedTables() {
+  static const std::vector<std::string> tables = {kDisplacements, kDisplacementEvents, kDsd,
+                                                  kRoughness,     kEnergies,           kTilts};
+  return tables;
+}
+
+bool RunDirectory::hasMarker() const { return fs::exists(dir_ / run_files::kMarker); }
+
+bool RunDirectory::hasSummary() const { return fs::exists(dir_ / run_files::kSummary); }
+
+json RunDirectory::readSummary() const {
+  const fs::path path = dir_ / run_files::kSummary;
+  std::ifstream in(path);
+  if (!in) throw ConfigError("cannot open '" + path.string() + "'");
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    throw ConfigError(path.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+std::string RunDirectory::status() const {
+  if (!hasSummary()) return "";
+  try {
+    const json summary = readSummary();
+    return summary.is_object() ? summary.value("status", "") : "";
+  } catch (const json::exception&) {
+    return "";
+  } catch (const Error&) {
+    return "";
+  }
+}
+
+CsvTable RunDirectory::readTable(std::string_view name) const { return CsvTable::read(dir_ / name); }
+
+DisplacementRows RunDirectory::readDisplacementTable(std::string_view name, bool tagged) const {
+  const CsvTable table = readTable(name);
+  table.requireHeaderWidth();
+  DisplacementRows rows;
+  rows.tiltDeg = table.numbers("tilt_deg");
+  rows.time = table.numbers("time_s");
+  rows.s = table.numbers("s_m");
+  if (tagged) {
+    const std::size_t tag = table.column("tag");
+    for (std::size_t row = 0; row < table.rowCount(); ++row) rows.tag.push_back(table.text(row, tag));
+  } else {
+    rows.tag.assign(table.rowCount(), std::string());
+  }
+  return rows;
+}
+
+DisplacementRows RunDirectory::readDisplacements() const {
+  return readDisplacementTable(run_files::kDisplacements, false);
+}
+
+DisplacementRows RunDirectory::readDisplacementEvents() const {
+  return readDisplacementTable(run_files::kDisplacementEvents, true);
+}
+
+RunBinWidth defaultBinWidth() {
+  std::ostringstream source;
+  source << "default: " << kBinWidthRadiiModelA << " r (model A) with r = 1e-3 m";
+  return {kBinWidthRadiiModelA * kDefaultRadius, source.str()};
+}
+
+RunBinWidth binWidthFromSummary(const json& summary, const std::string& name) {
+  std::string model = "A";
+  double radius = kDefaultRadius;
+  bool modelGiven = false, radiusGiven = false;
+  if (const json* type = member(summary, "model", "type"); type && type->is_string()) {
+    model = type->get<std::string>();
+    modelGiven = true;
+  }
+  if (const json* r = member(summary, "grain", "radius"); r && r->is_number()) {
+    radius = r->get<double>();
+    radiusGiven = true;
+  }
+  if (model != "A" && model != "B")
+    throw ConfigError(name + ": config.model.type must be \"A\" or \"B\" (got \"" + model + "\")");
+  requireParam(std::isfinite(radius) && radius > 0.0, name + ": config.grain.radius", radius, "> 0 m");
+  const double radii = model == "A" ? kBinWidthRadiiModelA : kBinWidthRadiiModelB;
+  RunBinWidth choice;
+  // The run's own bin width, when it recorded one, is the one its dsd.csv used.
+  if (const json* w = member(summary, "observe", "bin_width"); w && w->is_number()) {
+    choice.width = w->get<double>();
+    requireParam(std::isfinite(choice.width) && choice.width > 0.0, name + ": config.observe.bin_width",
+                 choice.width, "> 0 m");
+    choice.source = "observe.bin_width from summary.json";
+    return choice;
+  }
+  choice.width = radii * radius;
+  std::ostringstream source;
+  source << radii << " r, model " << model << (modelGiven ? " from summary.json" : " (default)") << ", r = " << radius
+         << " m" << (radiusGiven ? " from summary.json" : " (default)");
+  choice.source = source.str();
+  return choice;
+}
+
+}  // namespace grainpile::app
