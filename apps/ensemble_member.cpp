@@ -19,8 +19,8 @@
 #include "config.hpp"
 #include "exit_code.hpp"
 #include "grainpile/core/error.hpp"
-#include "run_command.hpp"
 #include "run_directory.hpp"
+#include "run_session.hpp"
 
 extern char** environ;
 

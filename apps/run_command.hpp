@@ -1,55 +1,38 @@
 #pragma once
-#include <CLI/CLI.hpp>
-#include <csignal>
-#include <filesystem>
-#include <nlohmann/json.hpp>
+/**
+ * `grainpile run` (a new run into --out, or --resume DIR) and `grainpile keys`: the command
+ * line. What a run does is in run_session.hpp; what it writes in run_output_sink.hpp.
+ */
+#include <optional>
+#include <string>
+#include <vector>
 
-#include "config.hpp"
-#include "grainpile/core/error.hpp"
+#include <CLI/CLI.hpp>
+
+#include "run_session.hpp"
 
 namespace grainpile::app {
 
-struct RunDirectoryOptions {
-  bool progress = false;  ///< progress line on stderr
-  bool force = false;     ///< overwrite a non-empty directory that is not a grainpile run
-  /// Read between chunks of simulated time: non-zero (a signal number, set e.g. by a signal
-  /// handler) stops the run there with a checkpoint and RunInterrupted. Null: never.
-  const volatile std::sig_atomic_t* stopSignal = nullptr;
-};
-
-/// The run stopped on request, after writing a checkpoint and a summary with status
-/// "interrupted"; the message says how to resume.
-class RunInterrupted : public Error {
- public:
-  RunInterrupted(const std::string& message, int signal) : Error(message), signal_(signal) {}
-  int signal() const { return signal_; }
-
- private:
-  int signal_;
+/// The command line of `grainpile run`.
+struct RunOptions {
+  std::optional<std::string> configFile;  ///< TOML file overlaid on the preset
+  std::string preset = "quick";
+  bool presetGiven = false;               ///< --preset was on the command line
+  std::vector<std::string> sets;          ///< --set key=value, in order
+  std::string out = "grainpile-out";
+  bool outGiven = false;                  ///< --out was on the command line
+  std::optional<std::string> resume;      ///< --resume DIR
+  bool quiet = false;
+  bool force = false;
 };
 
 /**
- * Runs the tilt protocol for one validated configuration and writes every output into dir.
- * The pile and the protocol are built (and so validated) before dir is created or emptied.
- * Checkpoints (checkpoint.bin, the previous one in checkpoint.prev.bin) are written at the
- * end of settling and of every tilt, and every checkpoint.interval inside a stage.
- * @return the summary written to dir/summary.json (status "completed"), with "result_line"
- * @throws ConfigError before touching dir; Error after writing a "failed" summary;
- *   RunInterrupted after writing an "interrupted" summary (only with options.stopSignal)
+ * What --resume refuses: a resumed run keeps the configuration of its checkpoint and
+ * continues in its own directory. Nothing to refuse without --resume.
+ * @throws ConfigError naming the option, for --set, a configuration file, --preset, --force,
+ *   or an --out other than the --resume directory
  */
-nlohmann::json runToDirectory(const RunConfig& config, const std::filesystem::path& dir,
-                              const RunDirectoryOptions& options);
-
-/**
- * Continues the run in dir from its last checkpoint, with the configuration the checkpoint
- * holds: the tables are cut back to their sizes at the checkpoint and continued. A run
- * directory without a checkpoint starts over (saying so on stderr); a completed one is left
- * alone (result_line says so).
- * @throws ConfigError (nothing in dir changed) for a directory that is not a run, a checkpoint
- *   of another version, a corrupted or truncated one, or one whose configuration differs
- *   from summary.json's; otherwise as runToDirectory
- */
-nlohmann::json resumeDirectory(const std::filesystem::path& dir, const RunDirectoryOptions& options);
+void checkResumeOptions(const RunOptions& options);
 
 /// Registers `grainpile run` and `grainpile keys`.
 void addRunCommand(CLI::App& app);

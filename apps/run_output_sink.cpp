@@ -1,0 +1,223 @@
+#include "run_output_sink.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "grainpile/analysis/histogram.hpp"
+#include "grainpile/core/error.hpp"
+#include "grainpile/protocol/checkpoint.hpp"
+#include "grainpile/version.hpp"
+#include "run_directory.hpp"
+#include "state_io.hpp"
+
+namespace fs = std::filesystem;
+
+namespace grainpile::app {
+
+namespace {
+
+std::string tiltTag(double tiltDeg) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(2) << std::setw(6) << std::setfill('0') << tiltDeg;
+  return out.str();
+}
+
+
+std::string toString(double v) {
+  std::ostringstream out;
+  out << std::setprecision(10) << v;
+  return out.str();
+}
+
+}  // namespace
+
+std::string runVersionString() { return std::string(kVersion) + " (" + kGitRevision + ")"; }
+
+std::string describePosition(const protocol::ProtocolState& ps, const protocol::ProtocolParams& p) {
+  std::ostringstream out;
+  out << std::setprecision(10);
+  switch (ps.stage) {
+    case protocol::Stage::Settle: out << "settling, t = " << ps.state.time << " s"; break;
+    case protocol::Stage::BetweenTilts:
+      if (ps.completedTilts == 0) out << "after settling";
+      else out << "after the tilt to " << p.tiltStartDeg + double(ps.completedTilts) * p.tiltStepDeg << " deg";
+      break;
+    case protocol::Stage::InTilt:
+      out << "tilt " << p.tiltStartDeg + double(ps.completedTilts + 1) * p.tiltStepDeg << " deg, t = " << ps.state.time
+          << " s";
+      break;
+    case protocol::Stage::Finished: out << "the end of the run"; break;
+  }
+  return out.str();
+}
+
+OutputSink::OutputSink(const fs::path& dir, const RunConfig& config, const model::System& system, bool progress,
+                       bool append, CheckpointContext checkpoint)
+    : dir_(dir), config_(config), system_(system), progress_(progress), append_(append),
+      checkpoint_(std::move(checkpoint)) {
+  open(displacements_, run_files::kDisplacements, "tilt_deg,time_s,grain,s_m");
+  open(displacementEvents_, run_files::kDisplacementEvents, "tilt_deg,time_s,tag,grain,s_m");
+  open(dsd_, run_files::kDsd, "tilt_deg,time_s,tag,bin_lo_m,bin_hi_m,count");
+  open(roughness_, run_files::kRoughness, "tilt_deg,time_s,W_m,top_width_m");
+  open(energies_, run_files::kEnergies, "tilt_deg,time_s,kinetic_J,potential_J,filtered_roughness_m");
+  open(tilts_, run_files::kTilts,
+       "tilt_deg,duration_s,arrested,onset,t_aval_s,t_W_s,W_min_m,roughness_minima,n_surface,n_top,"
+       "surface_rule,steps,rhs_evaluations,rejected_steps,wall_s");
+  log_.open(dir_ / "log.txt", append ? std::ios::app : std::ios::trunc);
+  if (config.output.snapshots) fs::create_directories(dir_ / "snapshots");
+  started_ = std::chrono::steady_clock::now();
+}
+
+void OutputSink::log(const std::string& line) {
+  log_ << line << "\n";
+  log_.flush();
+}
+
+void OutputSink::onSettled(const protocol::SettleResult& r, const State& s) {
+  std::ostringstream out;
+  out << "settled: " << r.duration << " s simulated, arrested " << (r.arrested ? "yes" : "no")
+      << ", kinetic energy " << r.kineticEnergy << " J, " << r.work.steps << " steps, "
+      << r.wallSeconds << " s wall";
+  log(out.str());
+  writeSnapshot("settled", s, config_.protocol.tiltStartDeg);
+}
+
+void OutputSink::onTiltStart(double tiltDeg, const State&, const observe::SurfaceSets& sets) {
+  std::ostringstream out;
+  out << "tilt " << tiltDeg << " deg: " << sets.surface.size() << " surface grains, "
+      << sets.topLayers.size() << " in the top three layers";
+  log(out.str());
+}
+
+void OutputSink::onDisplacements(double tiltDeg, double t, const std::string& tag,
+                                 const std::vector<std::size_t>& grains, const std::vector<double>& s) {
+  std::ofstream& table = tag == "grid" ? displacements_ : displacementEvents_;
+  for (std::size_t k = 0; k < grains.size(); ++k) {
+    table << tiltDeg << ',' << t << ',';
+    if (tag != "grid") table << tag << ',';
+    table << grains[k] << ',' << s[k] << '\n';
+  }
+  // D(s): counts in bins of the model's width, from 0 to the largest s (one empty bin
+  // when there is no surface grain).
+  const double w = config_.binWidth;
+  if (s.empty()) {
+    dsd_ << tiltDeg << ',' << t << ',' << tag << ',' << 0.0 << ',' << w << ",0\n";
+    return;
+  }
+  const analysis::Histogram h = analysis::Histogram::linear(s, w);
+  for (std::size_t b = 0; b < h.binCount(); ++b)
+    dsd_ << tiltDeg << ',' << t << ',' << tag << ',' << h.edges()[b] << ',' << h.edges()[b + 1]
+         << ',' << h.counts()[b] << '\n';
+}
+
+void OutputSink::onRoughness(double tiltDeg, double t, double w, double top) {
+  roughness_ << tiltDeg << ',' << t << ',' << w << ',' << top << '\n';
+}
+
+void OutputSink::onEnergy(double tiltDeg, double t, double kinetic, double potential, double z) {
+  energies_ << tiltDeg << ',' << t << ',' << kinetic << ',' << potential << ',' << z << '\n';
+}
+
+void OutputSink::onOnset(double tiltDeg, const State& s) {
+  std::ostringstream out;
+  out << "onset at tilt " << tiltDeg << " deg, t = " << s.time << " s";
+  log(out.str());
+  writeSnapshot("onset_" + tiltTag(tiltDeg), s, tiltDeg);
+}
+
+void OutputSink::onTiltEnd(const protocol::TiltResult& r, const State& s) {
+  std::string minima;
+  for (double t : r.roughnessMinima) {
+    if (!minima.empty()) minima += ';';
+    minima += toString(t);
+  }
+  tilts_ << r.tiltDeg << ',' << r.duration << ',' << int(r.arrested) << ',' << int(r.onset) << ','
+         << (r.onset ? toString(r.onsetTime) : "") << ','
+         << (r.hasRoughnessMinimum ? toString(r.roughnessMinimumTime) : "") << ','
+         << (r.hasRoughnessMinimum ? toString(r.roughnessMinimumValue) : "") << ',' << minima << ','
+         << r.surfaceGrains << ',' << r.topLayerGrains << ','
+         << (r.surfaceRule == observe::SurfaceRule::Lattice ? "lattice" : "geometric") << ','
+         << r.work.steps << ',' << r.work.rhsEvaluations << ',' << r.work.rejectedSteps << ','
+         << r.wallSeconds << '\n';
+  flushAll();
+  std::ostringstream out;
+  out << "tilt " << r.tiltDeg << " deg done: " << r.duration << " s, arrested "
+      << (r.arrested ? "yes" : "no") << ", onset " << (r.onset ? "yes" : "no") << ", "
+      << r.work.steps << " steps, " << r.wallSeconds << " s wall";
+  log(out.str());
+  writeSnapshot("tilt_" + tiltTag(r.tiltDeg), s, r.tiltDeg);
+  writeStateCsv(dir_ / ("state_tilt_" + tiltTag(r.tiltDeg) + ".csv"), s, system_);
+  if (progress_) std::cerr << "\r\033[K";
+}
+
+void OutputSink::onProgress(double tiltDeg, double t, double duration) {
+  if (!progress_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (now - lastProgress_ < std::chrono::milliseconds(500)) return;
+  lastProgress_ = now;
+  const double wall = std::chrono::duration<double>(now - started_).count();
+  simulated_ = t;
+  std::ostringstream line;
+  line << "\r\033[Ktilt " << std::fixed << std::setprecision(2) << tiltDeg << " deg  t "
+       << std::setprecision(4) << t << " / " << duration << " s  wall " << std::setprecision(0)
+       << wall << " s";
+  if (tiltWallStart_ < 0 || t < lastT_) tiltWallStart_ = wall, tiltTStart_ = t;
+  lastT_ = t;
+  const double rate = (t - tiltTStart_) / std::max(1e-9, wall - tiltWallStart_);
+  if (rate > 0)
+    line << "  rate " << std::setprecision(3) << rate << " sim-s/s  tilt ETA " << std::setprecision(0)
+         << (duration - t) / rate << " s";
+  std::cerr << line.str() << std::flush;
+}
+
+void OutputSink::flushAll() {
+  for (std::ofstream* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_})
+    f->flush();
+}
+
+void OutputSink::onCheckpoint(const protocol::ProtocolState& ps, CheckpointReason reason) {
+  flushAll();
+  protocol::Checkpoint c;
+  c.version = runVersionString();
+  c.config = checkpoint_.config;
+  c.configHash = protocol::fnv1a64(c.config.data(), c.config.size());
+  c.pileHash = checkpoint_.pileHash;
+  for (const std::string& name : run_files::checkpointedTables()) {
+    const fs::path path = dir_ / name;
+    // The rows before the checkpoint reach the disk before the checkpoint names them.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0 || ::fsync(fd) != 0) {
+      if (fd >= 0) ::close(fd);
+      throw Error("cannot fsync " + path.string());
+    }
+    ::close(fd);
+    c.outputs.push_back({name, std::uint64_t(fs::file_size(path))});
+  }
+  c.protocol = ps;
+  protocol::writeCheckpointFile(dir_ / run_files::kCheckpoint, c, dir_ / run_files::kPreviousCheckpoint);
+  lastCheckpoint_ = describePosition(ps, config_.protocol);
+  if (reason != CheckpointReason::Interval) log("checkpoint: " + lastCheckpoint_);
+}
+
+bool OutputSink::stopRequested() { return checkpoint_.stopSignal != nullptr && *checkpoint_.stopSignal != 0; }
+
+void OutputSink::open(std::ofstream& f, const std::string& name, const std::string& header) {
+  f.open(dir_ / name, append_ ? std::ios::app : std::ios::trunc);
+  if (!f) throw Error("cannot write " + (dir_ / name).string());
+  f << std::setprecision(12);
+  if (!append_)
+    f << "# grainpile " << kVersion << " (" << kGitRevision << "), seed " << config_.seed << ", preset "
+      << config_.preset << "; configuration in summary.json\n"
+      << header << '\n';
+}
+
+void OutputSink::writeSnapshot(const std::string& name, const State& s, double tiltDeg) {
+  if (!config_.output.snapshots) return;
+  writeExtendedXyz(dir_ / "snapshots" / (name + ".xyz"), s, system_, tiltDeg);
+}
+
+}  // namespace grainpile::app

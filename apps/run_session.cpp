@@ -1,0 +1,285 @@
+// One run of the tilt protocol into a run directory, new or resumed.
+#include "run_session.hpp"
+
+#include <chrono>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "grainpile/protocol/checkpoint.hpp"
+#include "grainpile/protocol/tilt_protocol.hpp"
+#include "grainpile/version.hpp"
+#include "run_directory.hpp"
+#include "run_output_sink.hpp"
+#include "state_io.hpp"
+
+namespace fs = std::filesystem;
+
+namespace grainpile::app {
+
+namespace {
+
+using run_files::kCheckpoint;
+using run_files::kMarker;
+using run_files::kPreviousCheckpoint;
+
+nlohmann::json statsJson(const integrate::IntegratorStats& s) {
+  return {{"steps", s.steps}, {"rhs_evaluations", s.rhsEvaluations}, {"rejected_steps", s.rejectedSteps}};
+}
+
+void writeJsonAtomically(const fs::path& path, const nlohmann::json& j) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << std::setw(2) << j << '\n';
+    if (!out) throw Error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, path);
+}
+
+void prepareOutputDirectory(const fs::path& dir, bool force) {
+  if (fs::exists(dir)) {
+    if (!fs::is_directory(dir)) throw ConfigError("--out " + dir.string() + " exists and is not a directory");
+    const bool empty = fs::is_empty(dir);
+    if (!empty && !force && !fs::exists(dir / kMarker))
+      throw ConfigError("--out " + dir.string() +
+                        " exists, is not empty and is not a grainpile run directory (use --force to overwrite)");
+    if (!empty) {
+      for (const auto& entry : fs::directory_iterator(dir)) fs::remove_all(entry.path());
+    }
+  }
+  fs::create_directories(dir);
+  std::ofstream(dir / kMarker) << "grainpile run directory\n";
+}
+
+nlohmann::json headerSummary(const RunConfig& config, const model::Pile& pile, const protocol::TiltProtocol& protocol) {
+  nlohmann::json summary;
+  summary["grainpile_version"] = kVersion;
+  summary["git_revision"] = kGitRevision;
+  summary["seed"] = config.seed;
+  summary["preset"] = config.preset;
+  summary["config"] = config.resolved;
+  summary["grains"] = pile.grainCount();
+  summary["box_width_m"] = pile.boxWidth;
+  summary["surface_rule"] = protocol.surfaceRule() == observe::SurfaceRule::Lattice ? "lattice" : "geometric";
+  summary["onset_criterion"] = "quantile " + std::to_string(config.observe.onsetQuantile) +
+                               " of the surface grains' downslope displacement exceeds " +
+                               std::to_string(config.observe.onsetDistance) + " sigma";
+  if (config.model.type == ModelType::B) {
+    summary["model_b"] = {{"damping_rate_per_s", protocol.system().dampingRate()},
+                          {"tsuji_coefficient", protocol.system().tsujiCoefficient()}};
+  }
+  {
+    auto integrator = protocol::makeIntegrator(config.integrator);
+    summary["integrator"] = integrator->describe();
+  }
+  summary["checkpoints"] = {{"file", kCheckpoint},
+                            {"previous", kPreviousCheckpoint},
+                            {"interval_s", config.protocol.checkpointInterval},
+                            {"restart_rule", "a new integrator at the end of settling, at every tilt's start and every "
+                                             "checkpoint.interval inside a stage"}};
+  summary["status"] = "running";
+  return summary;
+}
+
+/// The results so far (all of them once the run has completed).
+void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
+  nlohmann::json tilts = nlohmann::json::array();
+  for (const auto& t : result.tilts) {
+    nlohmann::json j = {{"tilt_deg", t.tiltDeg},
+                        {"duration_s", t.duration},
+                        {"arrested", t.arrested},
+                        {"onset", t.onset},
+                        {"surface_grains", t.surfaceGrains},
+                        {"top_layer_grains", t.topLayerGrains},
+                        {"roughness_minima_s", t.roughnessMinima},
+                        {"final_kinetic_energy_J", t.finalKineticEnergy},
+                        {"work", statsJson(t.work)},
+                        {"wall_s", t.wallSeconds}};
+    j["t_aval_s"] = t.onset ? nlohmann::json(t.onsetTime) : nlohmann::json(nullptr);
+    j["t_W_s"] = t.hasRoughnessMinimum ? nlohmann::json(t.roughnessMinimumTime) : nlohmann::json(nullptr);
+    tilts.push_back(j);
+  }
+  summary["settle"] = {{"duration_s", result.settle.duration},
+                       {"arrested", result.settle.arrested},
+                       {"kinetic_energy_J", result.settle.kineticEnergy},
+                       {"work", statsJson(result.settle.work)},
+                       {"wall_s", result.settle.wallSeconds}};
+  summary["tilts"] = tilts;
+  summary["avalanche"] = result.avalanche;
+  summary["theta_aval_deg"] = result.avalanche ? nlohmann::json(result.avalancheTiltDeg) : nlohmann::json(nullptr);
+  summary["t_aval_s"] = result.avalanche ? nlohmann::json(result.avalancheTime) : nlohmann::json(nullptr);
+  const auto& last = result.tilts.empty() ? protocol::TiltResult{} : result.tilts.back();
+  summary["t_W_at_aval_s"] = result.avalanche && last.hasRoughnessMinimum
+                                 ? nlohmann::json(last.roughnessMinimumTime) : nlohmann::json(nullptr);
+  summary["work"] = statsJson(result.work);
+  summary["wall_s"] = result.wallSeconds;
+}
+
+std::string signalName(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "signal " + std::to_string(sig); }
+
+/// Runs (or continues, from != null) the protocol with the sink and writes summary.json.
+nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunDirectoryOptions& opt,
+                        protocol::TiltProtocol& protocol, OutputSink& sink, nlohmann::json summary,
+                        const protocol::ProtocolState* from) {
+  const auto start = std::chrono::steady_clock::now();
+  const bool progress = opt.progress;
+  auto lastCheckpoint = [&]() -> nlohmann::json {
+    if (!fs::exists(dir / kCheckpoint)) return nullptr;
+    return {{"file", kCheckpoint}, {"position", sink.lastCheckpoint().empty() ? "before this session" : sink.lastCheckpoint()}};
+  };
+  try {
+    const protocol::RunResult result = from ? protocol.resume(*from, sink) : protocol.run(sink);
+    fillResults(summary, result);
+    std::ostringstream out;
+    if (result.interrupted) {
+      const int sig = opt.stopSignal ? int(*opt.stopSignal) : 0;
+      summary["status"] = "interrupted";
+      summary["interrupted_by"] = signalName(sig);
+      summary["last_checkpoint"] = lastCheckpoint();
+      summary["resume_with"] = "grainpile run --resume " + dir.string();
+      sink.flushAll();
+      writeJsonAtomically(dir / run_files::kSummary, summary);
+      out << "interrupted by " << signalName(sig) << "; checkpoint written (" << sink.lastCheckpoint()
+          << "); resume with: grainpile run --resume " << dir.string();
+      sink.log(out.str());
+      if (progress) std::cerr << "\r\033[K";
+      throw RunInterrupted(out.str(), sig);
+    }
+    summary["status"] = "completed";
+    summary.erase("last_checkpoint");
+    sink.flushAll();
+    writeJsonAtomically(dir / run_files::kSummary, summary);
+    if (result.avalanche)
+      out << "avalanche at " << result.avalancheTiltDeg << " deg, t_aval = " << result.avalancheTime << " s";
+    else
+      out << "no avalanche up to " << config.protocol.tiltMaxDeg << " deg";
+    out << "; " << result.work.steps << " steps, " << result.wallSeconds << " s wall; outputs in "
+        << dir.string();
+    sink.log(out.str());
+    if (progress) std::cerr << "\r\033[K";
+    summary["result_line"] = out.str();
+    return summary;
+  } catch (const RunInterrupted&) {
+    throw;
+  } catch (const Error& e) {
+    sink.flushAll();
+    summary["status"] = "failed";
+    summary["error"] = e.what();
+    summary["last_checkpoint"] = lastCheckpoint();
+    summary["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    writeJsonAtomically(dir / run_files::kSummary, summary);
+    sink.log(std::string("failed: ") + e.what() +
+             (fs::exists(dir / kCheckpoint) ? "; the last checkpoint is kept in " + (dir / kCheckpoint).string() : ""));
+    if (progress) std::cerr << "\r\033[K";
+    throw;
+  }
+}
+
+}  // namespace
+
+model::Pile buildRunPile(const RunConfig& config, const std::optional<fs::path>& initialStateOverride) {
+  if (config.initialState.empty()) return model::buildPile(config.pile, config.model.grain);
+  return readStateCsv(initialStateOverride ? *initialStateOverride : fs::path(config.initialState), config.model.grain,
+                      config.pile.maxInitialOverlap);
+}
+
+nlohmann::json runToDirectory(const RunConfig& config, const fs::path& dir, const RunDirectoryOptions& opt) {
+  // Everything that can be wrong with the input is found before the directory is touched.
+  const model::Pile pile = buildRunPile(config);
+  protocol::TiltProtocol protocol(config.model, pile, config.protocol, config.observe, config.integrator);
+
+  prepareOutputDirectory(dir, opt.force);
+  OutputSink sink(dir, config, protocol.system(), opt.progress, false,
+                  {config.resolved.dump(), protocol::pileHash(pile), opt.stopSignal});
+  writeStateCsv(dir / run_files::kInitialState, pile.initial, protocol.system());
+  nlohmann::json summary = headerSummary(config, pile, protocol);
+  writeJsonAtomically(dir / run_files::kSummary, summary);
+  return driveRun(config, dir, opt, protocol, sink, std::move(summary), nullptr);
+}
+
+nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& opt) {
+  const std::string where = "--resume " + dir.string();
+  if (!fs::is_directory(dir)) throw ConfigError(where + ": no such directory");
+  if (!fs::exists(dir / kMarker) || !fs::exists(dir / run_files::kSummary))
+    throw ConfigError(where + ": not a grainpile run directory (no " + kMarker + " or summary.json)");
+  nlohmann::json summary;
+  try {
+    summary = RunDirectory(dir).readSummary();
+  } catch (const ConfigError& e) {
+    throw ConfigError(where + ": summary.json cannot be read (" + e.what() + ")");
+  }
+  if (!summary.is_object() || !summary.contains("config"))
+    throw ConfigError(where + ": summary.json has no configuration");
+  if (summary.value("status", "") == "completed") {
+    summary["result_line"] = "nothing to resume: the run in " + dir.string() + " has completed";
+    return summary;
+  }
+  const fs::path checkpointPath = dir / kCheckpoint;
+  if (!fs::exists(checkpointPath)) {
+    const RunConfig config = configFromResolved(summary["config"]);
+    std::cerr << "grainpile: " << dir.string() << " has no checkpoint yet: starting the run over" << std::endl;
+    RunDirectoryOptions fresh = opt;
+    fresh.force = false;
+    return runToDirectory(config, dir, fresh);
+  }
+  protocol::Checkpoint checkpoint;
+  try {
+    checkpoint = protocol::readCheckpointFile(checkpointPath, runVersionString());
+  } catch (const ConfigError& e) {
+    std::string hint;
+    if (fs::exists(dir / kPreviousCheckpoint)) {
+      try {
+        const auto previous = protocol::readCheckpointFile(dir / kPreviousCheckpoint, runVersionString());
+        hint = "; the previous checkpoint " + (dir / kPreviousCheckpoint).string() + " (" +
+               describePosition(previous.protocol, configFromResolved(nlohmann::json::parse(previous.config)).protocol) +
+               ") is intact: move it to " + checkpointPath.string() + " to resume from there";
+      } catch (const std::exception&) {
+        hint = "; the previous checkpoint " + (dir / kPreviousCheckpoint).string() + " is not usable either";
+      }
+    }
+    throw ConfigError(std::string(e.what()) + hint);
+  }
+  nlohmann::json saved;
+  try {
+    saved = nlohmann::json::parse(checkpoint.config);
+  } catch (const std::exception& e) {
+    throw ConfigError("checkpoint " + checkpointPath.string() + ": its configuration is not JSON (" + e.what() + ")");
+  }
+  if (saved != summary["config"])
+    throw ConfigError("checkpoint " + checkpointPath.string() +
+                      " belongs to another configuration than " + (dir / run_files::kSummary).string() +
+                      " (the directory was reused or edited): refusing to resume");
+  const RunConfig config = configFromResolved(saved);
+  // A pile from a state file is rebuilt from the copy the run wrote into its directory.
+  const model::Pile pile = buildRunPile(config, dir / run_files::kInitialState);
+  if (protocol::pileHash(pile) != checkpoint.pileHash)
+    throw ConfigError("checkpoint " + checkpointPath.string() +
+                      ": the pile rebuilt from the configuration differs from the one the run started with");
+  protocol::TiltProtocol protocol(config.model, pile, config.protocol, config.observe, config.integrator);
+  for (const std::string& name : run_files::checkpointedTables()) {
+    const auto it = std::find_if(checkpoint.outputs.begin(), checkpoint.outputs.end(),
+                                 [&](const protocol::OutputFileSize& f) { return f.name == name; });
+    if (it == checkpoint.outputs.end())
+      throw ConfigError("checkpoint " + checkpointPath.string() + " does not record the size of " + name);
+    const fs::path path = dir / name;
+    if (!fs::exists(path) || fs::file_size(path) < it->bytes)
+      throw ConfigError(where + ": " + name + " is shorter than when the checkpoint was written (" +
+                        std::to_string(it->bytes) + " bytes): cannot continue it");
+  }
+  // Cut every table back to the checkpoint: rows written after it are written again.
+  for (const auto& f : checkpoint.outputs) fs::resize_file(dir / f.name, f.bytes);
+
+  OutputSink sink(dir, config, protocol.system(), opt.progress, true,
+                  {checkpoint.config, checkpoint.pileHash, opt.stopSignal});
+  const std::string position = describePosition(checkpoint.protocol, config.protocol);
+  sink.log("resumed from the checkpoint at " + position);
+  std::cerr << "grainpile: resuming " << dir.string() << " from its checkpoint (" << position << ")" << std::endl;
+  nlohmann::json header = headerSummary(config, pile, protocol);
+  header["status"] = "running";
+  writeJsonAtomically(dir / run_files::kSummary, header);
+  return driveRun(config, dir, opt, protocol, sink, std::move(header), &checkpoint.protocol);
+}
+
+}  // namespace grainpile::app
