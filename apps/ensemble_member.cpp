@@ -11,7 +11,6 @@
 #include <csignal>
 #include <cstring>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -35,16 +34,6 @@ constexpr double kTiltMatchDeg = 1e-6;
 
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-void writeJsonAtomically(const fs::path& path, const json& j) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << std::setw(2) << j << '\n';
-    if (!out) throw Error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
 }
 
 std::optional<double> optionalNumber(const json& j, const std::string& key) {
@@ -269,10 +258,11 @@ MemberRecord MemberProcesses::finish(std::size_t index, int waitStatus, double w
     // interrupted member stays "running" and is run again.
     if (status == "running" && !interrupted) {
       try {
-        json summary = RunDirectory(dir).readSummary();
+        const RunDirectory run(dir);
+        json summary = run.readSummary();
         summary["status"] = "failed";
         summary["error"] = r.error;
-        writeJsonAtomically(dir / run_files::kSummary, summary);
+        run.writeSummary(summary);
       } catch (const std::exception&) {
         // The record says failed; the directory keeps what it had.
       }

@@ -1,7 +1,6 @@
 #pragma once
 /**
- * The options of `grainpile fit` (see fit_command.hpp for the command), shared by its input,
- * methods and report.
+ * The options of `grainpile fit` (addFitCommand), shared by its input, methods and report.
  */
 #include <cstddef>
 #include <cstdint>

@@ -1,7 +1,7 @@
 #pragma once
 /**
  * `grainpile run` (a new run into --out, or --resume DIR) and `grainpile keys`: the command
- * line. What a run does is in run_session.hpp; what it writes in run_output_sink.hpp.
+ * line. The run itself is runToDirectory / resumeDirectory; what it writes, OutputSink.
  */
 #include <optional>
 #include <string>

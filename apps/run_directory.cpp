@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 
 #include "grainpile/core/constants.hpp"
@@ -46,6 +47,17 @@ json RunDirectory::readSummary() const {
   } catch (const json::exception& e) {
     throw ConfigError(path.string() + ": not valid JSON (" + e.what() + ")");
   }
+}
+
+void RunDirectory::writeSummary(const json& summary) const {
+  const fs::path path = dir_ / run_files::kSummary;
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << std::setw(2) << summary << '\n';
+    if (!out) throw Error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, path);
 }
 
 std::string RunDirectory::status() const {

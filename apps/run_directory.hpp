@@ -3,7 +3,8 @@
  * A run directory as `grainpile run` writes it, read back: the names of its files,
  * summary.json (the resolved configuration under "config", the status, the results), the
  * displacement tables, and the D(s) bin width the run used. `fit`, `ensemble` and
- * `run --resume` read runs through this; the writer (the run's output sink) uses the names.
+ * `run --resume` read runs through this; the run writes its summary.json through it, and
+ * its tables (OutputSink) under the names given here.
  *
  * Files: a marker (.grainpile-run), summary.json, the tables (displacements.csv
  * tilt_deg,time_s,grain,s_m; displacement_events.csv tilt_deg,time_s,tag,grain,s_m; dsd.csv;
@@ -64,6 +65,9 @@ class RunDirectory {
   /// summary.json, parsed.
   /// @throws ConfigError "cannot open '<path>'" or "<path>: not valid JSON (<reason>)"
   nlohmann::json readSummary() const;
+  /// Writes summary.json through a temporary file and a rename, so that it is never half-written.
+  /// @throws Error when it cannot be written
+  void writeSummary(const nlohmann::json& summary) const;
   /// The "status" of summary.json ("running", "completed", "failed", "interrupted"); "" when
   /// there is no readable summary.json.
   std::string status() const;

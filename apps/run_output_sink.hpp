@@ -1,7 +1,7 @@
 #pragma once
 /**
  * Where `grainpile run` writes what the tilt protocol measures: the CSV tables of a run
- * directory (run_directory.hpp names them), the snapshots, the state after each tilt, the
+ * directory (run_files names them), the snapshots, the state after each tilt, the
  * log, the progress line, and the checkpoints. It only writes; the protocol drives it.
  */
 #include <chrono>

@@ -3,7 +3,6 @@
 
 #include <chrono>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <sstream>
 
@@ -26,16 +25,6 @@ using run_files::kPreviousCheckpoint;
 
 nlohmann::json statsJson(const integrate::IntegratorStats& s) {
   return {{"steps", s.steps}, {"rhs_evaluations", s.rhsEvaluations}, {"rejected_steps", s.rejectedSteps}};
-}
-
-void writeJsonAtomically(const fs::path& path, const nlohmann::json& j) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << std::setw(2) << j << '\n';
-    if (!out) throw Error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
 }
 
 void prepareOutputDirectory(const fs::path& dir, bool force) {
@@ -140,7 +129,7 @@ nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunD
       summary["last_checkpoint"] = lastCheckpoint();
       summary["resume_with"] = "grainpile run --resume " + dir.string();
       sink.flushAll();
-      writeJsonAtomically(dir / run_files::kSummary, summary);
+      RunDirectory(dir).writeSummary(summary);
       out << "interrupted by " << signalName(sig) << "; checkpoint written (" << sink.lastCheckpoint()
           << "); resume with: grainpile run --resume " << dir.string();
       sink.log(out.str());
@@ -150,7 +139,7 @@ nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunD
     summary["status"] = "completed";
     summary.erase("last_checkpoint");
     sink.flushAll();
-    writeJsonAtomically(dir / run_files::kSummary, summary);
+    RunDirectory(dir).writeSummary(summary);
     if (result.avalanche)
       out << "avalanche at " << result.avalancheTiltDeg << " deg, t_aval = " << result.avalancheTime << " s";
     else
@@ -169,7 +158,7 @@ nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunD
     summary["error"] = e.what();
     summary["last_checkpoint"] = lastCheckpoint();
     summary["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    writeJsonAtomically(dir / run_files::kSummary, summary);
+    RunDirectory(dir).writeSummary(summary);
     sink.log(std::string("failed: ") + e.what() +
              (fs::exists(dir / kCheckpoint) ? "; the last checkpoint is kept in " + (dir / kCheckpoint).string() : ""));
     if (progress) std::cerr << "\r\033[K";
@@ -195,7 +184,7 @@ nlohmann::json runToDirectory(const RunConfig& config, const fs::path& dir, cons
                   {config.resolved.dump(), protocol::pileHash(pile), opt.stopSignal});
   writeStateCsv(dir / run_files::kInitialState, pile.initial, protocol.system());
   nlohmann::json summary = headerSummary(config, pile, protocol);
-  writeJsonAtomically(dir / run_files::kSummary, summary);
+  RunDirectory(dir).writeSummary(summary);
   return driveRun(config, dir, opt, protocol, sink, std::move(summary), nullptr);
 }
 
@@ -278,7 +267,7 @@ nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& o
   std::cerr << "grainpile: resuming " << dir.string() << " from its checkpoint (" << position << ")" << std::endl;
   nlohmann::json header = headerSummary(config, pile, protocol);
   header["status"] = "running";
-  writeJsonAtomically(dir / run_files::kSummary, header);
+  RunDirectory(dir).writeSummary(header);
   return driveRun(config, dir, opt, protocol, sink, std::move(header), &checkpoint.protocol);
 }
 

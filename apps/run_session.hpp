@@ -1,6 +1,6 @@
 #pragma once
 /**
- * One run of the tilt protocol into a run directory (run_directory.hpp): a new run from a
+ * One run of the tilt protocol into a run directory (RunDirectory): a new run from a
  * validated configuration, or the continuation of a stopped one from its checkpoint. The
  * outputs are written by OutputSink; summary.json is written here, atomically, at the start
  * ("running") and at the end ("completed", "failed" or "interrupted").

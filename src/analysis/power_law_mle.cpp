@@ -1,6 +1,7 @@
 // Maximum-likelihood power-law estimation after Clauset, Shalizi & Newman (2009): the tail
 // fit, the KS selection of s_min, and fitPowerLawMle itself. The bootstrap, the goodness of
-// fit and the likelihood-ratio tests are in power_law_mle_inference.cpp.
+// fit and the likelihood-ratio tests are the estimator's inference part (bootstrapTau,
+// goodnessOfFit, Estimator::compare).
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_min.h>
 #include <gsl/gsl_sf_zeta.h>
@@ -50,7 +51,7 @@ double hurwitzZeta(double s, double q) {
 }
 
 std::optional<TailFit> Estimator::fitTail(const SortedSamples& data, std::size_t start,
-                               double sMin) const {
+                                          double sMin) const {
   TailFit fit;
   fit.sMin = sMin;
   fit.start = start;

@@ -1,14 +1,14 @@
 #pragma once
-// The estimator behind analysis::fitPowerLawMle (power_law_fit.hpp), shared by its two
-// translation units: power_law_mle.cpp (the tail fit, the KS selection of s_min and the
-// driver) and power_law_mle_inference.cpp (bootstrap, goodness of fit and likelihood-ratio
-// tests against the exponential and the lognormal). Clauset, Shalizi & Newman (2009).
+// The estimator behind analysis::fitPowerLawMle, shared by its two halves: the tail fit, the
+// KS selection of s_min and the driver; and the inference on a fit (the bootstrap of tau,
+// the goodness of fit, the likelihood-ratio tests against the exponential and the
+// lognormal). Clauset, Shalizi & Newman (2009).
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <random>
 #include <vector>
-#include <algorithm>
-#include <cmath>
 
 #include "grainpile/analysis/power_law_fit.hpp"
 

@@ -70,7 +70,7 @@ double lognormalLogNorm(double mu, double sigma, double sMin, bool discrete) {
 
 /// ln p of one tail sample under the lognormal truncated at s_min, given logNorm.
 double lognormalLogDensity(double x, double mu, double sigma, double logNorm,
-                                  bool discrete) {
+                           bool discrete) {
   if (discrete) {
     return logNormalMass((std::log(x - 0.5) - mu) / sigma, (std::log(x + 0.5) - mu) / sigma) -
            logNorm;
@@ -121,7 +121,7 @@ std::vector<LikelihoodRatioTest> Estimator::compare(const SortedSamples& data, c
 }
 
 LikelihoodRatioTest Estimator::vuong(Alternative alternative, const std::vector<double>& powerLaw,
-                          const std::vector<double>& other) const {
+                                     const std::vector<double>& other) const {
   LikelihoodRatioTest test;
   test.alternative = alternative;
   const double n = double(powerLaw.size());
@@ -148,7 +148,7 @@ LikelihoodRatioTest Estimator::vuong(Alternative alternative, const std::vector<
 }
 
 LikelihoodRatioTest Estimator::exponentialTest(const std::vector<double>& tail, double sMin,
-                                    const std::vector<double>& powerLaw) const {
+                                               const std::vector<double>& powerLaw) const {
   double excess = 0.0;
   for (const double x : tail) excess += (x - sMin) / double(tail.size());
   std::vector<double> logDensity(tail.size());
@@ -171,7 +171,7 @@ LikelihoodRatioTest Estimator::exponentialTest(const std::vector<double>& tail, 
 }
 
 LikelihoodRatioTest Estimator::lognormalTest(const std::vector<double>& tail, double sMin,
-                                  const std::vector<double>& powerLaw) const {
+                                             const std::vector<double>& powerLaw) const {
   double mean = 0.0, meanSquare = 0.0;
   for (const double x : tail) {
     mean += std::log(x) / double(tail.size());
