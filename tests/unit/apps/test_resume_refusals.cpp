@@ -1,7 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <optional>
 #include <string>
 
+#include "config.hpp"
 #include "grainpile/core/error.hpp"
 #include "grainpile/protocol/checkpoint.hpp"
 #include "run_command.hpp"
@@ -110,4 +113,16 @@ TEST_CASE("--resume refuses a corrupted checkpoint and one of another configurat
   grainpile::protocol::writeCheckpointFile(dir.path() / run_files::kCheckpoint, other);
   CHECK_THROWS_WITH(resumeDirectory(dir.path(), RunDirectoryOptions{}),
                     Contains("belongs to another configuration") && Contains("refusing to resume"));
+}
+
+TEST_CASE("A new run refuses an --out that is a file or holds files of something else", "[apps]") {
+  TempDirectory dir("run-out");
+  const grainpile::app::RunConfig config = grainpile::app::loadConfig("quick", std::nullopt, {});
+  const auto file = dir.write("a-file", "x\n");
+  CHECK_THROWS_MATCHES(grainpile::app::runToDirectory(config, file, RunDirectoryOptions{}), ConfigError,
+                       Catch::Matchers::Message("--out " + file.string() + " exists and is not a directory"));
+  const auto foreign = dir.write("other/notes.txt", "keep me\n");
+  CHECK_THROWS_WITH(grainpile::app::runToDirectory(config, foreign.parent_path(), RunDirectoryOptions{}),
+                    Contains("is not a grainpile run directory (use --force to overwrite)"));
+  CHECK(std::filesystem::exists(foreign));  // refused before anything was removed
 }
