@@ -1,4 +1,4 @@
-// `grainpile run` and `grainpile keys`: the command line; the run itself is run_session.
+// `grainpile run` and `grainpile keys`: the command line (the run itself: runToDirectory, resumeDirectory).
 #include "run_command.hpp"
 
 #include <unistd.h>
