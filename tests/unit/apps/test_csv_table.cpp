@@ -64,7 +64,7 @@ TEST_CASE("A short row and a row wider than the header are refused with their li
                        Catch::Matchers::Message("t.csv:3: a row has 2 fields, the header 3"));
 }
 
-TEST_CASE("Trimming strips blanks and one pair of quotes; without it fields are kept as written", "[apps]") {
+TEST_CASE("Trimming strips blanks and one pair of quotes, and without it fields are kept as written", "[apps]") {
   const std::string text = "  # indented comment\n \"s\" , x \n 1e-3 ,\"a\"\n   \n";
   CsvTable::Options trim;
   trim.trim = true;

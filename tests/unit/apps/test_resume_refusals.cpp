@@ -32,7 +32,7 @@ RunOptions resuming(const std::string& dir) {
 
 }  // namespace
 
-TEST_CASE("--resume keeps the checkpoint's configuration: --set, a file and --preset are refused", "[apps]") {
+TEST_CASE("Resuming keeps the checkpoint's configuration: --set, a file and --preset are refused", "[apps]") {
   RunOptions set = resuming("out");
   set.sets = {"model.eta=0.5"};
   CHECK_THROWS_MATCHES(checkResumeOptions(set), ConfigError,
@@ -46,7 +46,7 @@ TEST_CASE("--resume keeps the checkpoint's configuration: --set, a file and --pr
   CHECK_THROWS_WITH(checkResumeOptions(preset), Contains("--preset cannot be combined with --resume"));
 }
 
-TEST_CASE("--resume continues in its own directory: another --out and --force are refused", "[apps]") {
+TEST_CASE("Resuming continues in its own directory: another --out and --force are refused", "[apps]") {
   RunOptions other = resuming("runs/a");
   other.out = "runs/b";
   other.outGiven = true;
@@ -74,7 +74,7 @@ TEST_CASE("Without --resume, and with its defaults, nothing is refused", "[apps]
   CHECK_NOTHROW(checkResumeOptions(resuming("runs/a")));
 }
 
-TEST_CASE("--resume refuses a directory that is not a grainpile run, touching nothing", "[apps]") {
+TEST_CASE("Resuming refuses a directory that is not a grainpile run, touching nothing", "[apps]") {
   TempDirectory dir("resume");
   const RunDirectoryOptions options;
   CHECK_THROWS_MATCHES(resumeDirectory(dir.path() / "absent", options), ConfigError,
@@ -91,7 +91,7 @@ TEST_CASE("--resume refuses a directory that is not a grainpile run, touching no
   CHECK(grainpile::app::RunDirectory(dir.path()).readSummary() == nlohmann::json::parse(R"({"status": "interrupted"})"));
 }
 
-TEST_CASE("--resume leaves a completed run alone", "[apps]") {
+TEST_CASE("Resuming leaves a completed run alone", "[apps]") {
   TempDirectory dir("resume-done");
   dir.write(run_files::kMarker, "grainpile run directory\n");
   dir.write(run_files::kSummary, R"({"status": "completed", "config": {"seed": 1}})");
@@ -99,7 +99,7 @@ TEST_CASE("--resume leaves a completed run alone", "[apps]") {
   CHECK_THAT(summary["result_line"].get<std::string>(), Contains("nothing to resume") && Contains("has completed"));
 }
 
-TEST_CASE("--resume refuses a corrupted checkpoint and one of another configuration", "[apps]") {
+TEST_CASE("Resuming refuses a corrupted checkpoint and one of another configuration", "[apps]") {
   TempDirectory dir("resume-checkpoint");
   dir.write(run_files::kMarker, "grainpile run directory\n");
   dir.write(run_files::kSummary, R"({"status": "interrupted", "config": {"seed": 1}})");

@@ -124,7 +124,7 @@ TEST_CASE("An ensemble member's record takes tau's samples below and after onset
   CHECK(grainpile::app::memberStatus(dir.path()) == "completed");
 }
 
-TEST_CASE("A failed member is read from its summary alone; a running one is refused", "[apps]") {
+TEST_CASE("A failed member is read from its summary alone, and a running one is refused", "[apps]") {
   TempDirectory dir("member-failed");
   dir.write(run_files::kSummary, R"({"status": "failed", "error": "blow-up at t = 1 s"})");
   const auto failed = grainpile::app::readMemberRecord(dir.path(), 0);
