@@ -1,5 +1,6 @@
 // `grainpile fit`: the command line, the input (a file or a run directory) and the methods
-// run in turn; the pieces are in fit_input, fit_methods and fit_report.
+// run in turn (readSampleTable and selectRows; runPaper, runLogLog, runMle, runSpread; the
+// report).
 #include "fit_command.hpp"
 
 #include <algorithm>
@@ -23,8 +24,6 @@ namespace {
 using grainpile::ConfigError;
 namespace analysis = grainpile::analysis;
 using namespace grainpile::app::fit;
-using nlohmann::json;
-
 const char* const kHelpFooter = R"(Input:
   FILE    CSV with a header row; s [m] is read from the column --column (default "s",
           else "s_m"); other columns are ignored. Or one number per line, no header.
