@@ -28,6 +28,7 @@
 #include "exit_code.hpp"
 #include "plot_script.hpp"
 #include "grainpile/core/error.hpp"
+#include "run_directory.hpp"
 
 extern char** environ;
 
@@ -139,11 +140,8 @@ Scan scanMembers(const EnsemblePlan& plan, const fs::path& out, bool retryFailed
       scan.todo.push_back(m.index);
       continue;
     }
-    json summary;
-    {
-      std::ifstream in(dir / "summary.json");
-      summary = json::parse(in, nullptr, false);
-    }
+    // memberStatus found the summary readable.
+    const json summary = RunDirectory(dir).readSummary();
     const json config = summary.is_object() && summary.contains("config") ? summary["config"] : json(nullptr);
     if (!sameConfiguration(config, m.resolved)) {
       const std::string key = firstDifference(config, m.resolved);
