@@ -57,7 +57,7 @@ Methods:
   are given. The four-parameter form is often ill-determined on sparse tails (it can
   drift to its exponential limit s0 -> -inf, tau -> inf): read its notes, and prefer
   the MLE for the headline number.
-Spread (--spread): tau is fragile (PHYSICS.md), so the selected samples are fitted again
+Spread (--spread): tau is fragile (docs/physics.md, D(s)), so the selected samples are fitted again
   with --min-s x 1, 10, 100; for the MLE with s_min by KS (tail >= --min-tail, or >= 50)
   and s_min fixed at one bin width; for paper and loglog with linear bins of the bin
   width and 5 logarithmic bins per decade. The table gives each choice and the range and

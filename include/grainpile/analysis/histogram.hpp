@@ -4,8 +4,9 @@
  * grains whose displacement falls in each bin.
  *
  * - Linear bins: [origin + k w, origin + (k+1) w), k = 0, 1, ...; the last bin holds the
- *   largest sample. PHYSICS.md fixes w = 1.6 r for model A and w = 2 r for model B
- *   (kModelABinWidthRadii, kModelBBinWidthRadii). Centres are the arithmetic mid-points.
+ *   largest sample. docs/physics.md ("Observables", D(s)) fixes w = 1.6 r for model A and
+ *   w = 2 r for model B (kBinWidthRadiiModelA, kBinWidthRadiiModelB in core/constants.hpp).
+ *   Centres are the arithmetic mid-points.
  * - Logarithmic bins: edges e_k = e_0 10^(k/m) for m bins per decade, for tails spanning
  *   decades. Centres are the geometric mid-points sqrt(e_k e_(k+1)).
  * Samples below the first edge are not binned; underflow() counts them.
@@ -20,11 +21,6 @@
 #include <vector>
 
 namespace grainpile::analysis {
-
-/// Linear bin width for model A, in grain radii (PHYSICS.md, "Observables").
-inline constexpr double kModelABinWidthRadii = 1.6;
-/// Linear bin width for model B, in grain radii.
-inline constexpr double kModelBBinWidthRadii = 2.0;
 
 /// One point of a sampled distribution: the value of D at s, with its standard error.
 struct DistributionPoint {

@@ -1,8 +1,9 @@
 #pragma once
 /**
  * Estimators of the exponent tau of a displacement distribution D(s) ~ s^-tau, with their
- * errors. PHYSICS.md: tau is fragile, so every estimator reports its statistical error and
- * the choices it made (range, s_min, points used); run several and report the spread.
+ * errors. tau is fragile (docs/physics.md, "Observables", D(s)), so every estimator reports
+ * its statistical error and the choices it made (range, s_min, points used); run several and
+ * report the spread.
  *
  * 1. fitPaperForm: weighted nonlinear least squares of the paper's form (PRE 1997, Fig. 1b)
  *      D(s) = a + b / (s - s0)^tau

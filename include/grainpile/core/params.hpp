@@ -3,7 +3,7 @@
  * Validated physical parameters, in SI units. Physics code receives these structs; strings
  * are parsed only in apps/. Each struct has validate(), which throws ConfigError naming the
  * configuration key (as written in the TOML configuration), the value and the allowed range.
- * Defaults are the paper's values as pinned down in PHYSICS.md. These initialisers are the
+ * Defaults are the paper's values as pinned down in docs/physics.md. These initialisers are the
  * only place the defaults are written: the configuration reads its defaults from them.
  */
 #include <cstdint>
@@ -24,14 +24,14 @@ struct GrainParams {
   void validate() const;
 };
 
-/// Model A: truncated, shifted exp-6 pair law (PHYSICS.md "Model A").
+/// Model A: truncated, shifted exp-6 pair law (docs/physics.md "Model A").
 struct Exp6Params {
   double epsilon = 2.9697e-4;  ///< eps [J]
   double alpha = 55.0;         ///< steepness, dimensionless, > 6
   void validate() const;
 };
 
-/// Model B: Hertz normal force k_n delta^{3/2} with normal damping (PHYSICS.md "Model B").
+/// Model B: Hertz normal force k_n delta^{3/2} with normal damping (docs/physics.md "Model B").
 struct HertzParams {
   double normalStiffness = 1e6;  ///< k_n [N/m^{3/2}]
   double restitution = 0.75;     ///< e in (0, 1]; 1 switches grain-grain damping off
@@ -74,7 +74,7 @@ struct ModelParams {
   void validate() const;
 };
 
-/// The pile's preparation (PHYSICS.md "Preparation").
+/// The pile's preparation (docs/physics.md "Preparation").
 struct PileParams {
   /// Grains per mobile layer, from the bottom. Rows alternate full / offset by r.
   std::vector<int> layerCounts = {300, 298, 300, 298};
