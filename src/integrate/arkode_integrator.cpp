@@ -17,77 +17,13 @@
 #include <utility>
 
 #include "grainpile/core/error.hpp"
+#include "arkode_tables.hpp"
 #include "integrator_support.hpp"
 #include "vector_ops.hpp"
 
 namespace grainpile::integrate {
 
 namespace {
-
-constexpr const char* kTablePrefix = "ARKODE_";
-
-/// Every ERK table id of arkode_butcher_erk.h in SUNDIALS 6.4; availableTables() keeps those
-/// the library loads and that carry an embedding (KNOTH_WOLKE_3_3 has none).
-constexpr const char* kCandidateTables[] = {
-    "ARKODE_HEUN_EULER_2_1_2",    "ARKODE_BOGACKI_SHAMPINE_4_2_3",
-    "ARKODE_ARK324L2SA_ERK_4_2_3", "ARKODE_ZONNEVELD_5_3_4",
-    "ARKODE_ARK436L2SA_ERK_6_3_4", "ARKODE_SAYFY_ABURUB_6_3_4",
-    "ARKODE_CASH_KARP_6_4_5",      "ARKODE_FEHLBERG_6_4_5",
-    "ARKODE_DORMAND_PRINCE_7_4_5", "ARKODE_ARK548L2SA_ERK_8_4_5",
-    "ARKODE_VERNER_8_5_6",         "ARKODE_FEHLBERG_13_7_8",
-    "ARKODE_KNOTH_WOLKE_3_3",      "ARKODE_ARK437L2SA_ERK_7_3_4",
-    "ARKODE_ARK548L2SAb_ERK_8_4_5",
-};
-
-std::string withPrefix(const std::string& name) {
-  return name.rfind(kTablePrefix, 0) == 0 ? name : kTablePrefix + name;
-}
-
-/// A built-in Butcher table, freed on scope exit; null if the name is unknown.
-struct LoadedTable {
-  explicit LoadedTable(const std::string& name)
-      : table(ARKodeButcherTable_LoadERKByName(name.c_str())) {}
-  explicit LoadedTable(ARKodeButcherTable owned) : table(owned) {}
-  ~LoadedTable() {
-    if (table != nullptr) ARKodeButcherTable_Free(table);
-  }
-  LoadedTable(const LoadedTable&) = delete;
-  LoadedTable& operator=(const LoadedTable&) = delete;
-  ARKodeButcherTable table;
-};
-
-/**
- * SUNDIALS 6.4 ERKStep reuses the last stage's f as f(t_{n+1}, y_{n+1}) ("first same as
- * last") whenever c_s = 1, without checking that the last row of A equals b (llnl/sundials
- * issue #311, fixed in later releases). For the tables with c_s = 1 that are not FSAL
- * (VERNER_8_5_6, HEUN_EULER_2_1_2, FEHLBERG_13_7_8, all ARK*_ERK, SAYFY_ABURUB_6_3_4) the
- * next step then starts from a wrong derivative and the order drops (Verner 6 -> 3). The
- * repair appends a stage with c = 1 and A row = b, weight 0 in b and d: its value is
- * y_{n+1}, so the reuse becomes correct, at the same s evaluations per step that a correct
- * ERKStep spends on the table (s - 1 stages and one f at the new solution).
- * Returns null when the table needs no repair.
- */
-ARKodeButcherTable fsalRepairedTable(ARKodeButcherTable table) {
-  const int s = table->stages;
-  if (std::abs(table->c[s - 1] - 1.0) > 1e-12) return nullptr;
-  bool fsal = true;
-  for (int j = 0; j < s; ++j) fsal = fsal && std::abs(table->A[s - 1][j] - table->b[j]) <= 1e-14;
-  if (fsal) return nullptr;
-  const bool embedded = table->d != nullptr;
-  ARKodeButcherTable repaired = ARKodeButcherTable_Alloc(s + 1, embedded ? SUNTRUE : SUNFALSE);
-  if (repaired == nullptr) return nullptr;
-  repaired->q = table->q;
-  repaired->p = table->p;
-  for (int i = 0; i <= s; ++i) {
-    for (int j = 0; j <= s; ++j) {
-      repaired->A[i][j] = (i < s && j < s) ? table->A[i][j] : (i == s && j < s ? table->b[j] : 0.0);
-    }
-    repaired->c[i] = i < s ? table->c[i] : 1.0;
-    repaired->b[i] = i < s ? table->b[i] : 0.0;
-    if (embedded) repaired->d[i] = i < s ? table->d[i] : 0.0;
-  }
-  return repaired;
-}
 
 std::string flagName(long flag) {
   char* name = ERKStepGetReturnFlagName(flag);
@@ -208,8 +144,8 @@ struct ArkodeIntegrator::Impl {
     check(ERKStepSetErrHandlerFn(memory, &Impl::errorHandler, this), "ERKStepSetErrHandlerFn", t);
     check(ERKStepSetUserData(memory, this), "ERKStepSetUserData", t);
     {
-      LoadedTable loaded(tableName);
-      LoadedTable repaired(fsalRepairedTable(loaded.table));
+      detail::LoadedTable loaded(tableName);
+      detail::LoadedTable repaired(detail::fsalRepairedTable(loaded.table));
       if (repaired.table != nullptr) {
         check(ERKStepSetTable(memory, repaired.table), "ERKStepSetTable", t);
       } else {
@@ -361,7 +297,7 @@ ArkodeIntegrator::ArkodeIntegrator(ArkodeParams params)
   requireParam(std::isfinite(p.fixedStep) && p.fixedStep >= 0.0 && p.fixedStep <= p.maxStep,
                "integrator.fixed_step", p.fixedStep, fixedRange.str());
 
-  const std::string name = withPrefix(p.table);
+  const std::string name = detail::withTablePrefix(p.table);
   const std::vector<std::string>& tables = availableTables();
   if (std::find(tables.begin(), tables.end(), name) == tables.end()) {
     std::ostringstream out;
@@ -371,7 +307,7 @@ ArkodeIntegrator::ArkodeIntegrator(ArkodeParams params)
     throw ConfigError(out.str());
   }
   impl_->tableName = name;
-  impl_->order = LoadedTable(name).table->q;
+  impl_->order = detail::LoadedTable(name).table->q;
 
   if (SUNContext_Create(nullptr, &impl_->context) != 0 || impl_->context == nullptr) {
     throw IntegrationError("SUNContext_Create failed", 0.0);
@@ -381,14 +317,7 @@ ArkodeIntegrator::ArkodeIntegrator(ArkodeParams params)
 ArkodeIntegrator::~ArkodeIntegrator() = default;
 
 std::vector<std::string> ArkodeIntegrator::availableTables() {
-  static const std::vector<std::string> tables = [] {
-    std::vector<std::string> result;
-    for (const char* name : kCandidateTables) {
-      LoadedTable loaded(name);
-      if (loaded.table != nullptr && loaded.table->d != nullptr) result.emplace_back(name);
-    }
-    return result;
-  }();
+  static const std::vector<std::string> tables = detail::embeddedErkTables();
   return tables;
 }
 
@@ -494,7 +423,13 @@ AdvanceResult ArkodeIntegrator::advance(const Dynamics& dynamics, State& state, 
       } else {
         state.time = tReturned;  // between steps: ARKODE's last accepted step
       }
-      if (im.callbackError) std::rethrow_exception(std::exchange(im.callbackError, nullptr));
+      if (im.callbackError) {
+        try {
+          std::rethrow_exception(std::exchange(im.callbackError, nullptr));
+        } catch (...) {
+          detail::rethrowWithHint(kBlowUpHint);
+        }
+      }
       im.check(flag, "ERKStepEvolve", tReturned);
     }
     state.time = tReturned;

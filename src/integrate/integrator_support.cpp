@@ -50,4 +50,12 @@ void addWork(IntegratorStats& total, const IntegratorStats& work) {
   total.rejectedSteps += work.rejectedSteps;
 }
 
+void rethrowWithHint(const char* hint) {
+  try {
+    throw;
+  } catch (const NumericalError& e) {
+    throw NumericalError(e.cause(), e.time(), e.grain(), hint);
+  }
+}
+
 }  // namespace grainpile::integrate::detail

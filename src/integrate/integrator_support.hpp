@@ -23,4 +23,8 @@ double nextSample(const observe::Observer* observer, double bound, bool strictly
 /// total += work, counter by counter.
 void addWork(IntegratorStats& total, const IntegratorStats& work);
 
+/// Rethrows the exception being handled; a NumericalError as a NumericalError with the same
+/// cause, time and grain and the given hint (what to change in the integrator's settings).
+[[noreturn]] void rethrowWithHint(const char* hint);
+
 }  // namespace grainpile::integrate::detail

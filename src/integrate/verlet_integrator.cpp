@@ -7,11 +7,12 @@
 #include "grainpile/core/error.hpp"
 #include "../core/simd_clones.hpp"
 #include "integrator_support.hpp"
+#include "verlet_kernels.hpp"
+#include "verlet_two_threads.hpp"
 
 // External linkage on purpose (simd_clones.hpp).
 namespace grainpile::integrate::verlet_kernels {
 
-/// Keeps the step start (x0, v0), then x += h v + h^2/2 a, vHalf = v + h/2 a, v = vHalf + h/2 a.
 GRAINPILE_CLONES void drift(double* x, double* v, const double* acc, double* x0, double* v0,
                             double* vHalf, double h, std::size_t n) {
   const double halfH = 0.5 * h;
@@ -26,7 +27,6 @@ GRAINPILE_CLONES void drift(double* x, double* v, const double* acc, double* x0,
   }
 }
 
-/// v = vHalf + h/2 a.
 GRAINPILE_CLONES void kick(double* v, const double* vHalf, const double* acc, double h,
                            std::size_t n) {
   const double halfH = 0.5 * h;
@@ -71,7 +71,12 @@ class WorkRecorder {
 VerletIntegrator::VerletIntegrator(VerletParams params) : params_(params) {
   requireParam(std::isfinite(params_.timeStep) && params_.timeStep > 0.0, "integrator.dt",
                params_.timeStep, "finite and > 0 s");
+  requireParam(params_.threads == 1 || params_.threads == 2, "numerics.threads", params_.threads,
+               "1 or 2");
+  if (params_.threads == 2) threads_ = std::make_unique<TwoThreads>();
 }
+
+VerletIntegrator::~VerletIntegrator() = default;
 
 void VerletIntegrator::reset() {
   cacheValid_ = false;
@@ -92,89 +97,30 @@ void VerletIntegrator::step(const Dynamics& dynamics, State& state, double h, do
   const std::size_t p = 2 * state.grainCount;
   const std::size_t a = state.auxCount;
   double* y = state.data();
-  double* x = y;
-  double* v = y + p;
   double* aux = y + 2 * p;
-  double* x0 = stepStart_.data();
-  double* v0 = x0 + p;
   const double* auxStart = stepStart_.data() + 2 * p;
-  double* vHalf = scratch_.data();
-  double* auxRateNew = scratch_.data() + p;
-  const double* acc = acc_.data();
+  const double* auxRateNew = scratch_.data() + p;
   std::copy(aux, aux + a, stepStart_.begin() + long(2 * p));
-
-  const double halfH = 0.5 * h;
-  {
-    // A force routine that splits the grains over threads drifts and kicks each grain on
-    // the thread that evaluates it, and calls serial() in between for the auxiliary
-    // components: the same operations per grain, and on the aux, as below.
-    struct Work final : GrainWork {
-      double *x, *v, *x0, *v0, *vHalf, *aux, *auxRateNew;
-      const double *acc, *auxRate;
-      std::size_t n, a;
-      double h, tNew;
-      double* y;
-      const Dynamics* dynamics;
-      void before(std::size_t lo, std::size_t hi) const override {
-        for (const std::size_t c : {lo, n + lo})
-          verlet_kernels::drift(x + c, v + c, acc + c, x0 + c, v0 + c, vHalf + c, h, hi - lo);
-      }
-      void after(std::size_t lo, std::size_t hi) const override {
-        for (const std::size_t c : {lo, n + lo})
-          verlet_kernels::kick(v + c, vHalf + c, acc + c, h, hi - lo);
-      }
-      void serial() const override {
-        if (a == 0) return;
-        for (std::size_t j = 0; j < a; ++j) aux[j] += h * auxRate[j];  // Euler predictor
-        dynamics->auxRates(tNew, y, auxRateNew);
-      }
-    } work;
-    work.x = x;
-    work.v = v;
-    work.x0 = x0;
-    work.v0 = v0;
-    work.vHalf = vHalf;
-    work.aux = aux;
-    work.auxRateNew = auxRateNew;
-    work.acc = acc;
-    work.auxRate = auxRate_.data();
-    work.n = state.grainCount;
-    work.a = a;
-    work.h = h;
-    work.tNew = tNew;
-    work.y = y;
-    work.dynamics = &dynamics;
-    bool split = false;
-    try {
-      // Reads a grain's old accelerations (drift) and then writes its new ones, both in
-      // acc_, before its kick reads them.
-      split = dynamics.accelerationsSplit(tNew, y, acc_.data(), work);
-    } catch (...) {
-      std::copy(stepStart_.begin(), stepStart_.end(), state.values.begin());
-      throw;
-    }
-    if (split) {
-      for (std::size_t j = 0; j < a; ++j) {
-        aux[j] = auxStart[j] + halfH * (auxRate_[j] + auxRateNew[j]);
-        auxRate_[j] = auxRateNew[j];
-      }
-      state.time = tNew;
-      return;
-    }
-  }
-  // One pass: keep the start of the step, then drift and kick.
-  verlet_kernels::drift(x, v, acc, x0, v0, vHalf, h, p);
-  for (std::size_t j = 0; j < a; ++j) aux[j] += h * auxRate_[j];  // Euler predictor
-
   try {
-    dynamics.accelerations(tNew, y, acc_.data());
-    if (a > 0) dynamics.auxRates(tNew, y, auxRateNew);
+    if (threads_ && threads_->choice.twoThreads()) {
+      stepTwoThreads(dynamics, state, h, tNew);
+    } else {
+      double* x = y;
+      double* v = y + p;
+      double* vHalf = scratch_.data();
+      // One pass: keep the start of the step, then drift and kick.
+      verlet_kernels::drift(x, v, acc_.data(), stepStart_.data(), stepStart_.data() + p, vHalf,
+                            h, p);
+      for (std::size_t j = 0; j < a; ++j) aux[j] += h * auxRate_[j];  // Euler predictor
+      dynamics.accelerations(tNew, y, acc_.data());
+      if (a > 0) dynamics.auxRates(tNew, y, scratch_.data() + p);
+      verlet_kernels::kick(v, vHalf, acc_.data(), h, p);
+    }
   } catch (...) {
     std::copy(stepStart_.begin(), stepStart_.end(), state.values.begin());
-    throw;
+    detail::rethrowWithHint(kBlowUpHint);
   }
-
-  verlet_kernels::kick(v, vHalf, acc, h, p);
+  const double halfH = 0.5 * h;
   for (std::size_t j = 0; j < a; ++j) {
     aux[j] = auxStart[j] + halfH * (auxRate_[j] + auxRateNew[j]);
     auxRate_[j] = auxRateNew[j];
@@ -266,8 +212,12 @@ AdvanceResult VerletIntegrator::advance(const Dynamics& dynamics, State& state, 
 
   if (!reuseAccelerations) {
     ++result.work.rhsEvaluations;
-    dynamics.accelerations(state.time, state.data(), acc_.data());
-    if (a > 0) dynamics.auxRates(state.time, state.data(), auxRate_.data());
+    try {
+      dynamics.accelerations(state.time, state.data(), acc_.data());
+      if (a > 0) dynamics.auxRates(state.time, state.data(), auxRate_.data());
+    } catch (...) {
+      detail::rethrowWithHint(kBlowUpHint);
+    }
   }
 
   const std::size_t eventCount = events != nullptr ? events->size() : 0;

@@ -119,6 +119,8 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
   protocol_.validate();
   observe_.validate();
   system_ = std::make_unique<model::System>(modelParams_, pile_);
+  engine_ = std::make_unique<engine::ForceEngine>(*system_);
+  integratorParams_.verlet.threads = modelParams_.threads;
   integrator_ = makeIntegrator(integratorParams_);
   rule_ = observe_.surface == SurfaceChoice::Lattice     ? observe::SurfaceRule::Lattice
           : observe_.surface == SurfaceChoice::Geometric ? observe::SurfaceRule::Geometric
@@ -147,16 +149,24 @@ std::uint64_t TiltProtocol::tiltCount() const {
 }
 
 void TiltProtocol::checkEnergy(double t, const double* y, double budget) const {
-  system_->checkKineticEnergy(t, y, kEnergyBudgetFactor * budget);
+  try {
+    system_->checkKineticEnergy(t, y, kEnergyBudgetFactor * budget);
+  } catch (const NumericalError& e) {
+    throw NumericalError(e.cause(), e.time(), e.grain(),
+                         integratorParams_.kind == IntegratorKind::Verlet
+                             ? integrate::VerletIntegrator::kBlowUpHint
+                             : integrate::ArkodeIntegrator::kBlowUpHint);
+  }
 }
 
 namespace {
 
 /// E_b = K + U - U_min at the stage's start, at least N m g sigma (never 0).
-double energyBudget(const model::System& system, const double* y, double sigma) {
+double energyBudget(engine::ForceEngine& engine, const double* y, double sigma) {
+  const model::System& system = engine.system();
   double floor = 0.0;
   for (double m : system.mass()) floor += m * system.params().gravity * sigma;
-  const double budget = system.kineticEnergy(y) + system.potentialEnergy(y) - system.lowestPotentialEnergy();
+  const double budget = system.kineticEnergy(y) + engine.potentialEnergy(y) - system.lowestPotentialEnergy();
   return std::max(budget, floor);
 }
 
@@ -183,10 +193,10 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   const double wallBase = result.wallSeconds;
   system_->setTilt(protocol_.tiltStartDeg * kDeg);
   system_->setDragRate(modelParams_.settlingDragRate);
-  integrate::SystemDynamics dynamics(*system_);
+  integrate::SystemDynamics dynamics(*engine_);
   restartIntegrator();
   const double sigma = 2 * modelParams_.grain.radius;
-  if (ps.chunks == 0) ps.energyBudget = energyBudget(*system_, ps.state.data(), sigma);
+  if (ps.chunks == 0) ps.energyBudget = energyBudget(*engine_, ps.state.data(), sigma);
   const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
   State& state = ps.state;
   const double dt = protocol_.checkInterval;
@@ -260,12 +270,12 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
       observe_.roughnessSignal == RoughnessSignal::TopLayerWidth ? FilteredRoughness::Signal::TopLayerWidth
                                                                  : FilteredRoughness::Signal::Eq6,
       observe_.filterTime);
-  integrate::SystemDynamics dynamics(*system_, 1, [&](double, const double* y, double* zDot) {
+  integrate::SystemDynamics dynamics(*engine_, 1, [&](double, const double* y, double* zDot) {
     zDot[0] = filtered.rate(y);
   });
   if (fresh) {
     ps.state = withAux(tp.start, filtered.signal(tp.start.data()));
-    ps.energyBudget = energyBudget(*system_, ps.state.data(), sigma);
+    ps.energyBudget = energyBudget(*engine_, ps.state.data(), sigma);
   }
   State& state = ps.state;
   const OnsetCriterion onset(sets.surface, tp.start, observe_.onsetDistance * sigma, observe_.onsetQuantile);
@@ -335,7 +345,7 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
     deliver();
     checkEnergy(state.time, state.data(), ps.energyBudget);
     const double kinetic = system_->kineticEnergy(state.data());
-    sink.onEnergy(tiltDeg, state.time, kinetic, system_->potentialEnergy(state.data()),
+    sink.onEnergy(tiltDeg, state.time, kinetic, engine_->potentialEnergy(state.data()),
                   state.aux()[0]);
     sink.onProgress(tiltDeg, state.time, tp.tEnd);
     if (!result.onset && state.time >= protocol_.minTiltDuration && kinetic < arrestKinetic) {

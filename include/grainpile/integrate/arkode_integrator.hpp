@@ -22,6 +22,7 @@
  * When a call fails inside a step (the dynamics throw, error-test or RHS failure), state
  * returns to where that ERKStepEvolve call started (the start, the last sample or event);
  * when it runs out of steps (ARK_TOO_MUCH_WORK) state holds ARKODE's last accepted step.
+ * A NumericalError from the dynamics is rethrown with the hint kBlowUpHint.
  * The integrator wraps State::values with N_VMake_Serial (no copy). A different State object
  * or buffer, a state whose time or values were changed since the last advance(), a different
  * Dynamics or EventDetector (or one with a different number of functions), a failed previous
@@ -70,9 +71,13 @@ struct ArkodeParams {
 
 class ArkodeIntegrator final : public Integrator {
  public:
-  /// @throws ConfigError naming the parameter (arkode.rtol, arkode.atolPosition,
-  ///   arkode.atolVelocity, arkode.atolAux, arkode.maxStep, arkode.initialStep,
-  ///   arkode.maxStepsPerCall, arkode.fixedStep, arkode.table) when a value is out of range
+  /// What a NumericalError from the dynamics is rethrown with.
+  static constexpr const char* kBlowUpHint = "try a tighter integrator.rtol";
+
+  /// @throws ConfigError naming the parameter (integrator.rtol, integrator.atol_position,
+  ///   integrator.atol_velocity, integrator.atol_aux, integrator.max_step,
+  ///   integrator.initial_step, integrator.max_steps_per_call, integrator.fixed_step,
+  ///   integrator.table) when a value is out of range
   ///   or the table name is unknown (the message lists the available ones)
   explicit ArkodeIntegrator(ArkodeParams params);
   ~ArkodeIntegrator() override;

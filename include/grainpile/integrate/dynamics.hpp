@@ -3,13 +3,28 @@
  * What an integrator integrates: Newton's equations for N point masses plus A auxiliary
  * first-order variables, in the layout of State:
  *   d(pos)/dt = vel,  d(vel)/dt = a(t, pos, vel),  d(aux)/dt = b(t, y).
- * The grain model implements it; tests implement it with problems of known solution.
- * Implementations must accept ANY y an integrator hands them (trial stage states included)
- * and must not keep pointers into y.
+ * The grain model implements it (SystemDynamics); tests implement it with problems of known
+ * solution. Implementations must accept ANY y an integrator hands them (trial stage states
+ * included) and must not keep pointers into y.
+ *
+ * The accelerations are evaluated in phases over ranges of grains, so that an integrator may
+ * share the grains out to threads; accelerations() runs them all over [0, N) on one thread.
+ * Each range phase is called for ranges that cover [0, N) exactly once, and every call of a
+ * phase returns before the next phase starts:
+ *   1. needsCheck(y, lo, hi)                     may the evaluation skip prepare()'s check?
+ *   2. prepare(t, y, check)                      once, on one thread
+ *   3. pairForces(y, lo, hi)                     returns fault bits
+ *   4. rangeAccelerations(t, y, lo, hi, acc)     the accelerations of grains [lo, hi)
+ *   5. raiseFaults(t, y, acc, faults)            once after 3 and once after 4 (or once
+ *                                                after both): throws for the faults
+ * Calls of phases 1, 3 and 4 for disjoint ranges may run concurrently; the implementation
+ * makes the result independent of the ranges, bit for bit. Only rangeAccelerations() must be
+ * implemented.
  */
 #include <cstddef>
+#include <vector>
 
-#include "grainpile/core/grain_work.hpp"
+#include "grainpile/core/grain_range.hpp"
 
 namespace grainpile::integrate {
 
@@ -23,25 +38,38 @@ class Dynamics {
   virtual std::size_t auxCount() const { return 0; }
 
   /**
-   * Accelerations at time t for the state y (4N + A values, State layout).
+   * The accelerations at time t for the state y (4N + A values, State layout): all phases
+   * over [0, N) on the calling thread.
    * @param acc output, 2N values: ax_0..ax_{N-1}, ay_0..ay_{N-1} [m/s^2]
    * @throws NumericalError when the state is unphysical
    */
-  virtual void accelerations(double t, const double* y, double* acc) const = 0;
+  void accelerations(double t, const double* y, double* acc) const;
 
-  /**
-   * accelerations() with per-grain work around it, if the implementation splits the grains
-   * over threads: every grain goes through work.before() before its forces are computed and
-   * through work.after() once its acceleration is final, on the thread that evaluates it.
-   * Returns false, having done nothing, if it does not split them (the default); the caller
-   * then does the work itself around accelerations(). work.serial() runs once, on the
-   * calling thread, between the last before() and the first after(). Throws (as
-   * accelerations() does, or what work.serial() throws) only after every grain's before().
-   */
-  virtual bool accelerationsSplit(double /*t*/, double* /*y*/, double* /*acc*/,
-                                  const GrainWork& /*work*/) const {
+  /// Phase 1 (reads only): whether grains [lo, hi) need prepare()'s full check. Default: no.
+  virtual bool needsCheck(const double* /*y*/, std::size_t /*lo*/, std::size_t /*hi*/) const {
     return false;
   }
+  /// Phase 2: what the ranges share (e.g. a neighbour list), with the full state check if
+  /// any range needed it. @throws NumericalError when the state is unphysical
+  virtual void prepare(double /*t*/, const double* /*y*/, bool /*check*/) const {}
+  /// Phase 3: the interactions the range's grains take part in; returns fault bits.
+  virtual unsigned pairForces(const double* /*y*/, std::size_t /*lo*/, std::size_t /*hi*/) const {
+    return 0;
+  }
+  /// Phase 4: the accelerations of grains [lo, hi) into acc[lo, hi) and acc[N + lo, N + hi);
+  /// returns fault bits (no throw: raiseFaults() throws).
+  virtual unsigned rangeAccelerations(double t, const double* y, std::size_t lo, std::size_t hi,
+                                      double* acc) const = 0;
+  /// Phase 5: throws for faults (NumericalError with the time and the grain); returns if
+  /// faults is 0.
+  virtual void raiseFaults(double /*t*/, const double* /*y*/, const double* /*acc*/,
+                           unsigned /*faults*/) const {}
+  /**
+   * A split of the grains into two parts for two threads, each as runs of consecutive
+   * grains, together covering [0, N) once. Default: [0, N/2) and [N/2, N). Valid until the
+   * next prepare().
+   */
+  virtual void split(std::vector<GrainRange> (&parts)[2]) const;
 
   /// Time derivatives of the auxiliary components (A values). Default: none.
   virtual void auxRates(double /*t*/, const double* /*y*/, double* /*auxDot*/) const {}

@@ -24,12 +24,21 @@
  * positions (from x and v at both step ends), with velocities and aux components linear in t.
  * A crossing is located by 10 bisections of the step on that interpolant and a linear
  * interpolation of g in the last bracket (dt/1024 wide).
- * If the dynamics throw, state is left at the last completed step.
+ * If the dynamics throw, state is left at the last completed step; a NumericalError is
+ * rethrown with the hint kBlowUpHint.
+ * With threads = 2 a second thread, owned by the integrator, shares each step: the grains
+ * are split into the two parts of Dynamics::split(), and each thread drifts its grains,
+ * evaluates their pair forces and accelerations (the range phases of Dynamics) and kicks
+ * them, so that a grain's data stay in one core's cache through the step. The results are
+ * bitwise those of one thread. Every 16384 steps the integrator times 64 steps on two
+ * threads and 64 on one (the time between steps) and keeps the faster for the rest of the
+ * period: on a virtual machine the second core does not always pay.
  * After an advance() stopped at an event, the functions that stopped it are treated as zero
  * at the start of the next advance() if it resumes from that state, so the same crossing is
  * not reported twice.
  */
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,12 +48,18 @@ namespace grainpile::integrate {
 
 struct VerletParams {
   double timeStep = 1e-7;  ///< dt [s], > 0
+  int threads = 1;         ///< threads of a step, 1 or 2 (numerics.threads)
 };
 
 class VerletIntegrator final : public Integrator {
  public:
-  /// @throws ConfigError (naming verlet.dt) if timeStep is not > 0 and finite
+  /// What a NumericalError from the dynamics is rethrown with.
+  static constexpr const char* kBlowUpHint = "try a smaller integrator.dt";
+
+  /// @throws ConfigError (naming integrator.dt, numerics.threads) for a timeStep not > 0 and
+  ///   finite, or threads not 1 or 2
   explicit VerletIntegrator(VerletParams params);
+  ~VerletIntegrator() override;
 
   AdvanceResult advance(const Dynamics& dynamics, State& state, double tEnd,
                         const EventDetector* events, observe::Observer* observer) override;
@@ -61,8 +76,13 @@ class VerletIntegrator final : public Integrator {
     int direction;
   };
 
+  /// The helper thread, the choice between one and two threads, the parts of the grains.
+  struct TwoThreads;
+
   /// One step of size h ending at tNew; on a throw from the dynamics state is restored.
   void step(const Dynamics& dynamics, State& state, double h, double tNew);
+  /// The drift, the force evaluation and the kick of step() on two threads.
+  void stepTwoThreads(const Dynamics& dynamics, State& state, double h, double tNew);
   /// Fills sample_ with the interpolant at t of the step [tStart, tStart + h] ending in end.
   void interpolate(const State& end, double tStart, double h, double t);
   /// Time of the crossing of f inside the step: bisection on the interpolant, then linear
@@ -89,6 +109,7 @@ class VerletIntegrator final : public Integrator {
   std::vector<double> gStart_, gEnd_;
   std::vector<Crossing> crossings_;
   State sample_;  ///< interpolated state for observers and root functions
+  std::unique_ptr<TwoThreads> threads_;  ///< with threads = 2
 };
 
 }  // namespace grainpile::integrate

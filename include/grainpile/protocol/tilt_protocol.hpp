@@ -55,6 +55,7 @@
 
 #include "grainpile/core/params.hpp"
 #include "grainpile/core/state.hpp"
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/integrate/arkode_integrator.hpp"
 #include "grainpile/integrate/integrator.hpp"
 #include "grainpile/integrate/verlet_integrator.hpp"
@@ -251,6 +252,7 @@ class TiltProtocol {
   ObserveParams observe_;
   IntegratorParams integratorParams_;
   std::unique_ptr<model::System> system_;
+  std::unique_ptr<engine::ForceEngine> engine_;  ///< the forces and energies of system_
   std::unique_ptr<integrate::Integrator> integrator_;
   observe::SurfaceRule rule_;
   double wallBase_ = 0.0;  ///< wall time of earlier sessions of the run [s]

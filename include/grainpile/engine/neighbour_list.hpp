@@ -16,7 +16,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace grainpile::model {
+namespace grainpile::engine {
 
 class NeighbourList {
  public:
@@ -54,4 +54,4 @@ class NeighbourList {
   std::vector<std::uint32_t> cellStart_, cellOf_, sorted_, fill_, unsortedFirst_, unsortedSecond_;
 };
 
-}  // namespace grainpile::model
+}  // namespace grainpile::engine

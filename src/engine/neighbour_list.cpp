@@ -1,11 +1,11 @@
-#include "grainpile/model/cell_grid.hpp"
+#include "grainpile/engine/neighbour_list.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "../core/simd_clones.hpp"
 
-namespace grainpile::model {
+namespace grainpile::engine {
 
 namespace {
 constexpr long kMaxCellsPerAxis = 4096;
@@ -124,4 +124,4 @@ void NeighbourList::rebuild(const double* x, const double* y, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) std::sort(second_.begin() + offsets_[i], second_.begin() + offsets_[i + 1]);
 }
 
-}  // namespace grainpile::model
+}  // namespace grainpile::engine

@@ -1,7 +1,7 @@
 #pragma once
 /**
- * The second thread of a two-thread Verlet step (System::accelerationsSplit,
- * numerics.threads = 2).
+ * The second thread of a two-thread Verlet step (VerletParams::threads = 2, from
+ * numerics.threads), internal to the library.
  *
  * run() executes a list of phases in order, with a barrier after each: a parallel phase
  * runs fn(0) on the caller and fn(1) on the helper; a serial phase runs fn(0) on the caller
@@ -16,7 +16,7 @@
 #include <cstdint>
 #include <thread>
 
-namespace grainpile::model::detail {
+namespace grainpile::integrate::detail {
 
 class HelperThread {
  public:
@@ -53,4 +53,4 @@ class HelperThread {
   std::thread thread_;
 };
 
-}  // namespace grainpile::model::detail
+}  // namespace grainpile::integrate::detail

@@ -4,7 +4,7 @@
 #include <immintrin.h>
 #endif
 
-namespace grainpile::model::detail {
+namespace grainpile::integrate::detail {
 
 namespace {
 
@@ -69,4 +69,4 @@ void HelperThread::loop() {
   }
 }
 
-}  // namespace grainpile::model::detail
+}  // namespace grainpile::integrate::detail
