@@ -124,10 +124,9 @@ inline const SettledPile& settledPileAlongX(ModelType type, PileSize size) {
   return *slot;
 }
 
-/// A System for the settled pile at the settling tilt, drag off; threads: numerics.threads.
-inline std::unique_ptr<model::System> makeSystem(const SettledPile& sp, int threads = 1) {
+/// A System for the settled pile at the settling tilt, drag off.
+inline std::unique_ptr<model::System> makeSystem(const SettledPile& sp) {
   ModelParams params = sp.params;
-  params.threads = threads;
   auto sys = std::make_unique<model::System>(params, sp.pile);
   sys->setTilt(kSettleTiltDeg * M_PI / 180.0);
   sys->setDragRate(0.0);

@@ -76,18 +76,30 @@ double wallNow() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-/// Dynamics that times each force evaluation of the one it wraps (wall clock, about 20 ns
-/// per reading).
+/// Dynamics that times each whole-range force evaluation of the one it wraps (wall clock,
+/// about 20 ns per reading): from the first phase to the end of the range accelerations.
 class TimedDynamics final : public integrate::Dynamics {
  public:
   explicit TimedDynamics(const integrate::Dynamics& inner) : inner_(inner) {}
   std::size_t grainCount() const override { return inner_.grainCount(); }
   std::size_t auxCount() const override { return inner_.auxCount(); }
-  void accelerations(double t, const double* y, double* acc) const override {
-    const double t0 = wallNow();
-    inner_.accelerations(t, y, acc);
-    seconds += wallNow() - t0;
+  bool needsCheck(const double* y, std::size_t lo, std::size_t hi) const override {
+    start_ = wallNow();
+    return inner_.needsCheck(y, lo, hi);
+  }
+  void prepare(double t, const double* y, bool check) const override { inner_.prepare(t, y, check); }
+  unsigned pairForces(const double* y, std::size_t lo, std::size_t hi) const override {
+    return inner_.pairForces(y, lo, hi);
+  }
+  unsigned rangeAccelerations(double t, const double* y, std::size_t lo, std::size_t hi,
+                              double* acc) const override {
+    const unsigned faults = inner_.rangeAccelerations(t, y, lo, hi, acc);
+    seconds += wallNow() - start_;
     ++calls;
+    return faults;
+  }
+  void raiseFaults(double t, const double* y, const double* acc, unsigned faults) const override {
+    inner_.raiseFaults(t, y, acc, faults);
   }
   void auxRates(double t, const double* y, double* auxDot) const override { inner_.auxRates(t, y, auxDot); }
   bool velocityDependent() const override { return inner_.velocityDependent(); }
@@ -96,6 +108,7 @@ class TimedDynamics final : public integrate::Dynamics {
 
  private:
   const integrate::Dynamics& inner_;
+  mutable double start_ = 0.0;
 };
 
 /// Wall time of one Dynamics::rhs at state s: minimum over 5 batches of `batch` calls [s].
@@ -115,8 +128,10 @@ double timeRhs(const integrate::Dynamics& dyn, const State& s, int batch) {
   return best;
 }
 
-void setPairCounters(benchmark::State& st, const model::System& sys, const State& s, double evalsPerIter) {
-  const double pairs = double(sys.neighbourPairs());
+void setPairCounters(benchmark::State& st, const engine::ForceEngine& eng, const State& s,
+                     double evalsPerIter) {
+  const model::System& sys = eng.system();
+  const double pairs = double(eng.neighbourPairs());
   st.counters["pairs"] = pairs;
   st.counters["contacts"] = double(bench::touchingPairs(sys, s));
   st.counters["ns_per_pair"] =
@@ -130,17 +145,18 @@ void setPairCounters(benchmark::State& st, const model::System& sys, const State
 void BM_Force(benchmark::State& st) {
   const auto& sp = bench::settledPile(modelArg(st, 0), sizeArg(st, 1));
   auto sys = bench::makeSystem(sp);
+  engine::ForceEngine eng(*sys);
   const std::size_t n = sys->grainCount();
   std::vector<double> acc(2 * n);
   const double* y = sp.settled.data();
-  sys->accelerations(0.0, y, acc.data());  // builds the neighbour list
+  eng.accelerations(0.0, y, acc.data());  // builds the neighbour list
   for (auto _ : st) {
-    sys->accelerations(0.0, y, acc.data());
+    eng.accelerations(0.0, y, acc.data());
     benchmark::DoNotOptimize(acc.data());
     benchmark::ClobberMemory();
   }
-  setPairCounters(st, *sys, sp.settled, 1.0);
-  st.counters["rebuilds"] = double(sys->neighbourRebuilds());
+  setPairCounters(st, eng, sp.settled, 1.0);
+  st.counters["rebuilds"] = double(eng.neighbourRebuilds());
 }
 
 // ---------------------------------------------------------------------------------------
@@ -151,10 +167,11 @@ void BM_VerletStep(benchmark::State& st) {
   const int threads = int(st.range(3));
   const auto& sp = alongX ? bench::settledPileAlongX(modelArg(st, 0), sizeArg(st, 1))
                           : bench::settledPile(modelArg(st, 0), sizeArg(st, 1));
-  auto sys = bench::makeSystem(sp, threads);
-  integrate::SystemDynamics dyn(*sys);
+  auto sys = bench::makeSystem(sp);
+  engine::ForceEngine eng(*sys);
+  integrate::SystemDynamics dyn(eng);
   const double dt = 1e-7;
-  integrate::VerletIntegrator verlet({dt});
+  integrate::VerletIntegrator verlet({dt, threads});
   State s = sp.settled;
   verlet.advance(dyn, s, dt, nullptr, nullptr);
   std::size_t steps = 0;
@@ -167,11 +184,11 @@ void BM_VerletStep(benchmark::State& st) {
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     steps += r.work.steps;
   }
-  setPairCounters(st, *sys, s, kVerletStepsPerIteration);
+  setPairCounters(st, eng, s, kVerletStepsPerIteration);
   // One thread: CPU time of the benchmark thread (as every other figure); two: wall time
   // (the helper thread's CPU time is not the calling thread's).
   st.counters["us_per_step"] = steps > 0 ? 1e6 * (threads > 1 ? wall : cpu) / double(steps) : 0.0;
-  st.counters["rebuilds"] = double(sys->neighbourRebuilds());
+  st.counters["rebuilds"] = double(eng.neighbourRebuilds());
 }
 
 // ---------------------------------------------------------------------------------------

@@ -214,7 +214,7 @@ int check(ModelType type, bench::PileSize size, const std::string& dump) {
   auto sys = makeSystem(s, 0.0);  // contact forces only
   const std::size_t n = sys->grainCount();
   std::vector<double> acc(2 * n);
-  sys->accelerations(0.0, s.check.data(), acc.data());
+  engine::ForceEngine(*sys).accelerations(0.0, s.check.data(), acc.data());
   std::ifstream in(dump);
   if (!in) {
     std::fprintf(stderr, "cannot read %s\n", dump.c_str());

@@ -31,18 +31,18 @@ struct Work {
   std::size_t steps = 0, rhs = 0;
 };
 
-__attribute__((noinline)) Work profiledWork(const std::string& what, const model::System& sys,
-                                           State& s, double amount,
+__attribute__((noinline)) Work profiledWork(const std::string& what, engine::ForceEngine& eng,
+                                           State& s, double amount, int threads,
                                            integrate::ArkodeIntegrator* ark) {
   Work w;
-  integrate::SystemDynamics dyn(sys);
+  integrate::SystemDynamics dyn(eng);
   if (what == "force") {
-    std::vector<double> acc(2 * sys.grainCount());
+    std::vector<double> acc(2 * eng.grainCount());
     const long count = long(amount);
-    for (long k = 0; k < count; ++k) sys.accelerations(0.0, s.data(), acc.data());
+    for (long k = 0; k < count; ++k) eng.accelerations(0.0, s.data(), acc.data());
     w.rhs = std::size_t(count);
   } else if (what == "verlet") {
-    integrate::VerletIntegrator verlet({1e-7});
+    integrate::VerletIntegrator verlet({1e-7, threads > 0 ? threads : 1});
     const auto r = verlet.advance(dyn, s, s.time + amount * 1e-7, nullptr, nullptr);
     w.steps = r.work.steps;
     w.rhs = r.work.rhsEvaluations;
@@ -68,10 +68,11 @@ int main(int argc, char** argv) {
   const double amount = std::atof(argv[4]);
   const int threads = what == "verlet" && argc > 5 ? std::atoi(argv[5]) : 0;
   const auto& sp = threads > 0 ? bench::settledPileAlongX(type, size) : bench::settledPile(type, size);
-  auto sys = bench::makeSystem(sp, threads > 0 ? threads : 1);
+  auto sys = bench::makeSystem(sp);
+  engine::ForceEngine eng(*sys);
   State s = sp.settled;
   std::vector<double> acc(2 * sys->grainCount());
-  sys->accelerations(0.0, s.data(), acc.data());  // neighbour list built outside the count
+  eng.accelerations(0.0, s.data(), acc.data());  // neighbour list built outside the count
   std::unique_ptr<integrate::ArkodeIntegrator> ark;
   if (what == "arkode") {
     integrate::ArkodeParams ap;
@@ -79,14 +80,14 @@ int main(int argc, char** argv) {
     ap.relativeTolerance = 1e-6;
     if (argc > 6 && std::strcmp(argv[6], "stock") == 0) ap.projectVectorOps = false;
     ark = std::make_unique<integrate::ArkodeIntegrator>(ap);
-    integrate::SystemDynamics dyn(*sys);
+    integrate::SystemDynamics dyn(eng);
     ark->advance(dyn, s, 1e-4, nullptr, nullptr);  // creation and first steps outside the count
   }
-  const Work w = profiledWork(what, *sys, s, amount, ark.get());
+  const Work w = profiledWork(what, eng, s, amount, threads, ark.get());
   // A checksum of the final accelerations and state: the same bits under valgrind (which
   // runs the AVX2 code) and natively (AVX-512 where the CPU has it) show the instruction set
   // does not change results.
-  sys->accelerations(s.time, s.data(), acc.data());
+  eng.accelerations(s.time, s.data(), acc.data());
   std::uint64_t hash = 1469598103934665603ull;
   auto mix = [&](double v) {
     std::uint64_t bits;
@@ -98,6 +99,6 @@ int main(int argc, char** argv) {
   std::printf("%s model %s, %zu grains: %zu steps, %zu force evaluations, %zu listed pairs, "
               "checksum %016llx\n",
               what.c_str(), bench::modelName(type), sys->grainCount(), w.steps, w.rhs,
-              sys->neighbourPairs(), static_cast<unsigned long long>(hash));
+              eng.neighbourPairs(), static_cast<unsigned long long>(hash));
   return 0;
 }

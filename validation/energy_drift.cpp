@@ -3,7 +3,7 @@ Case:        energy conservation without dissipation: symplectic Verlet against 
 Question:    with every dissipation off, does Verlet's energy error stay bounded (an
              oscillation of amplitude ~ dt^2) while ARKODE's explicit Runge-Kutta tables drift
              secularly, and how large is each over the run?
-Reference:   exact conservation, E(t) = E(0) (System::totalEnergy: kinetic, pair, wall,
+Reference:   exact conservation, E(t) = E(0) (ForceEngine::totalEnergy: kinetic, pair, wall,
              base and gravitational energy)
 Integrators: Verlet dt = 5e-7, 1e-6, 2e-6, 5e-6 s; ARKODE BOGACKI_SHAMPINE_4_2_3 rtol 1e-6,
              DORMAND_PRINCE_7_4_5 rtol 1e-6 and 1e-8, FEHLBERG_13_7_8 rtol 1e-8
@@ -49,10 +49,11 @@ struct Series {
 /// Advances to each sample time in turn (Verlet lands on its step grid; ARKODE stops there).
 RunOutcome sampledRun(integrate::Integrator& integrator, const model::System& system,
                       const State& initial, double duration, double every, Series& series) {
-  integrate::SystemDynamics dynamics(system);
+  engine::ForceEngine engine(system);
+  integrate::SystemDynamics dynamics(engine);
   RunOutcome out;
   out.final = initial;
-  const double e0 = system.totalEnergy(initial.data());
+  const double e0 = engine.totalEnergy(initial.data());
   const double k0 = system.kineticEnergy(initial.data());
   const Stopwatch watch;
   const long samples = std::lround(duration / every);
@@ -60,7 +61,7 @@ RunOutcome sampledRun(integrate::Integrator& integrator, const model::System& sy
     for (long k = 1; k <= samples; ++k) {
       integrator.advance(dynamics, out.final, double(k) * every, nullptr, nullptr);
       series.t.push_back(out.final.time);
-      series.relError.push_back(std::fabs(system.totalEnergy(out.final.data()) - e0) / k0);
+      series.relError.push_back(std::fabs(engine.totalEnergy(out.final.data()) - e0) / k0);
     }
   } catch (const Error& e) {
     out.failed = true;

@@ -8,13 +8,14 @@
 #include <vector>
 
 #include "grainpile/core/error.hpp"
+#include "grainpile/engine/force_engine.hpp"
 
 namespace grainpile::validation {
 
 namespace {
 
 struct RhsContext {
-  const model::System* system;
+  engine::ForceEngine* engine;
   std::size_t grains;
   std::size_t evaluations = 0;
   std::exception_ptr error;
@@ -27,7 +28,7 @@ int rhs(double t, const double y[], double dydt[], void* params) {
   const std::size_t n2 = 2 * ctx->grains;
   try {
     for (std::size_t k = 0; k < n2; ++k) dydt[k] = y[n2 + k];
-    ctx->system->accelerations(t, y, dydt + n2);
+    ctx->engine->accelerations(t, y, dydt + n2);
   } catch (...) {
     ctx->error = std::current_exception();
     return GSL_EBADFUNC;
@@ -45,7 +46,8 @@ RunOutcome runGslRk8pd(const model::System& system, const State& initial, double
                        double rtol, double maxStep) {
   gsl_set_error_handler_off();  // failures come back as status codes
   const std::size_t n = initial.grainCount;
-  RhsContext ctx{&system, n, 0, nullptr};
+  engine::ForceEngine engine(system);
+  RhsContext ctx{&engine, n, 0, nullptr};
   gsl_odeiv2_system sys{&rhs, nullptr, 4 * n, &ctx};
   std::vector<double> scale(4 * n, 1e-3);  // 1 mm for positions
   std::fill(scale.begin() + long(2 * n), scale.end(), 1.0);  // 1 m/s for velocities

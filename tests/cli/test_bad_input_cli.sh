@@ -127,7 +127,7 @@ blowup() {
   set -e
   [ "$code" -eq 1 ] || fail "blow-up $name: exit $code, expected 1"
   grep -q -- "$pattern" "$work/err.txt" || fail "blow-up $name: '$pattern' not in: $(cat "$work/err.txt")"
-  grep -q "at t = .* s, grain [0-9]* (try a smaller integrator.dt (verlet) or a tighter integrator.rtol (arkode))" "$work/err.txt" ||
+  grep -Eq "at t = .* s, grain [0-9]* \(try (a smaller integrator.dt|a tighter integrator.rtol)\)" "$work/err.txt" ||
     fail "blow-up $name: no time, grain or hint: $(cat "$work/err.txt")"
   python3 - "$out" <<'PY' || fail "blow-up $name: summary or kept checkpoint wrong"
 import json, os, sys

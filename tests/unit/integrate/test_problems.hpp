@@ -42,15 +42,17 @@ class Oscillators final : public integrate::Dynamics {
   std::size_t auxCount() const override { return withAux_ ? 2 : 0; }
   bool velocityDependent() const override { return damping_ != 0.0; }
 
-  void accelerations(double /*t*/, const double* y, double* acc) const override {
+  unsigned rangeAccelerations(double /*t*/, const double* y, std::size_t lo, std::size_t hi,
+                              double* acc) const override {
     const std::size_t n = masses_.size();
     for (std::size_t c = 0; c < 2; ++c) {
-      for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t i = lo; i < hi; ++i) {
         const double x = y[c * n + i];
         const double v = y[2 * n + c * n + i];
         acc[c * n + i] = -(stiffness_ * x + damping_ * v) / masses_[i];
       }
     }
+    return 0;
   }
 
   void auxRates(double /*t*/, const double* y, double* auxDot) const override {
@@ -192,16 +194,21 @@ inline void report(const std::string& what, const std::vector<double>& numbers) 
   std::printf("\n");
 }
 
-/// Wraps a Dynamics and throws NumericalError from accelerations() once t > failTime.
+/// Wraps a Dynamics and throws NumericalError from its evaluation (prepare()) once
+/// t > failTime.
 class FailingDynamics final : public integrate::Dynamics {
  public:
   FailingDynamics(const integrate::Dynamics& inner, double failTime)
       : inner_(inner), failTime_(failTime) {}
   std::size_t grainCount() const override { return inner_.grainCount(); }
   std::size_t auxCount() const override { return inner_.auxCount(); }
-  void accelerations(double t, const double* y, double* acc) const override {
+  void prepare(double t, const double* y, bool check) const override {
     if (t > failTime_) throw NumericalError("test force failure", t, 0);
-    inner_.accelerations(t, y, acc);
+    inner_.prepare(t, y, check);
+  }
+  unsigned rangeAccelerations(double t, const double* y, std::size_t lo, std::size_t hi,
+                              double* acc) const override {
+    return inner_.rangeAccelerations(t, y, lo, hi, acc);
   }
   void auxRates(double t, const double* y, double* auxDot) const override {
     inner_.auxRates(t, y, auxDot);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/integrate/arkode_integrator.hpp"
 #include "grainpile/integrate/system_dynamics.hpp"
 #include "grainpile/integrate/verlet_integrator.hpp"
@@ -21,14 +22,15 @@ struct EnergyError {
 };
 EnergyError energyError(integrate::Integrator& integrator, const model::System& sys, State s,
                         double tEnd, double every) {
-  integrate::SystemDynamics dyn(sys);
-  const double e0 = sys.totalEnergy(s.data());
+  engine::ForceEngine engine(sys);
+  integrate::SystemDynamics dyn(engine);
+  const double e0 = engine.totalEnergy(s.data());
   const double k0 = sys.kineticEnergy(s.data());
   EnergyError err;
   long samples = 0;
   for (long k = 1; double(k) * every <= tEnd * (1 + 1e-12); ++k) {
     integrator.advance(dyn, s, double(k) * every, nullptr, nullptr);
-    const double d = sys.totalEnergy(s.data()) - e0;
+    const double d = engine.totalEnergy(s.data()) - e0;
     err.worst = std::max(err.worst, std::fabs(d));
     err.rms += d * d;
     ++samples;

@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/model/contact_law.hpp"
 #include "model_fixtures.hpp"
 
@@ -154,13 +155,14 @@ void compare(const Case& c, std::uint64_t seed) {
   model::System sys(p, pile);
   sys.setTilt(0.3);
   sys.setDragRate(20.0);
+  engine::ForceEngine engine(sys);
 
   for (int pass = 0; pass < 2; ++pass) {
     // Pass 2: the state moved by less than half the skin: the lists are reused, not rebuilt.
     if (pass == 1)
       for (std::size_t i = 0; i < 2 * n; ++i) s.values[i] += 2e-5 * unit(rng);
     std::vector<double> acc(2 * n), ref, scale;
-    sys.accelerations(0.0, s.data(), acc.data());
+    engine.accelerations(0.0, s.data(), acc.data());
     reference(sys, p, s, ref, scale);
     double worst = 0.0, largest = 0.0;
     for (std::size_t i = 0; i < n; ++i) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/core/error.hpp"
 #include "model_fixtures.hpp"
 
@@ -16,7 +17,7 @@ namespace {
 std::vector<double> forces(const model::System& sys, const State& s) {
   const std::size_t n = sys.grainCount();
   std::vector<double> acc(2 * n);
-  sys.accelerations(0.0, s.data(), acc.data());
+  engine::ForceEngine(sys).accelerations(0.0, s.data(), acc.data());
   for (std::size_t i = 0; i < n; ++i) {
     acc[i] *= sys.mass()[i];
     acc[n + i] *= sys.mass()[i];
@@ -28,13 +29,14 @@ std::vector<double> forces(const model::System& sys, const State& s) {
 std::vector<double> gradientForces(const model::System& sys, State s, double h) {
   const std::size_t n = sys.grainCount();
   std::vector<double> f(2 * n);
+  engine::ForceEngine engine(sys);
   for (std::size_t k = 0; k < 2 * n; ++k) {
     const double x0 = s.values[k];
     double e[4];
     const double offsets[4] = {-2 * h, -h, h, 2 * h};
     for (int m = 0; m < 4; ++m) {
       s.values[k] = x0 + offsets[m];
-      e[m] = sys.potentialEnergy(s.data());
+      e[m] = engine.potentialEnergy(s.data());
     }
     s.values[k] = x0;
     f[k] = -(e[0] - 8 * e[1] + 8 * e[2] - e[3]) / (12 * h);
@@ -102,7 +104,7 @@ TEST_CASE("Pair forces obey Newton's third law", "[model]") {
     s.velX() = Eigen::ArrayXd::LinSpaced(long(s.grainCount), -0.1, 0.1);  // dashpots act too
     const std::size_t n = sys.grainCount();
     std::vector<double> acc(2 * n);
-    sys.accelerations(0.0, s.data(), acc.data());
+    engine::ForceEngine(sys).accelerations(0.0, s.data(), acc.data());
     double sumX = 0, sumY = 0, scale = 0;
     for (std::size_t i = 0; i < n; ++i) {
       sumX += sys.mass()[i] * acc[i];
@@ -125,7 +127,7 @@ TEST_CASE("Grains apart feel gravity only and no force without overlap", "[model
   model::System sys(p, pile);
   sys.setTilt(0.3);
   std::vector<double> acc(2 * sys.grainCount());
-  sys.accelerations(0.0, s.data(), acc.data());
+  engine::ForceEngine(sys).accelerations(0.0, s.data(), acc.data());
   for (std::size_t i = 0; i < sys.grainCount(); ++i) {
     CHECK_THAT(acc[i], WithinRel(9.81 * std::sin(0.3), 1e-14));
     CHECK_THAT(acc[sys.grainCount() + i], WithinRel(-9.81 * std::cos(0.3), 1e-14));

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <set>
 
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/core/error.hpp"
 #include "model_fixtures.hpp"
 
@@ -105,7 +106,8 @@ TEST_CASE("Bad model parameters are refused naming the parameter and its range",
 
 TEST_CASE("Blow-ups stop with the time, the grain and the cause", "[model]") {
   const model::Pile pile = test::smallPile({5, 4}, 0.0);
-  model::System sys(ModelParams{}, pile);
+  model::System system(ModelParams{}, pile);
+  engine::ForceEngine sys(system);
   std::vector<double> acc(2 * sys.grainCount());
   State s = pile.initial;
   s.posX()[3] = std::nan("");
@@ -127,7 +129,8 @@ TEST_CASE("The neighbour list stays correct for states far from its last build",
   model::Pile pile = test::smallPile({12, 11, 12}, 3e-6, 5);
   ModelParams p = test::modelParams(ModelType::B, 0.0, 0.75);
   p.maxOverlapFraction = 0.9;
-  model::System sys(p, pile);
+  model::System system(p, pile);
+  engine::ForceEngine sys(system);
   std::vector<double> acc(2 * sys.grainCount());
   State s = pile.initial;
   sys.accelerations(0.0, s.data(), acc.data());
@@ -135,7 +138,8 @@ TEST_CASE("The neighbour list stays correct for states far from its last build",
   s.posX()[4] += 1.5e-3;  // move one grain most of a diameter: must trigger a rebuild
   sys.accelerations(0.0, s.data(), acc.data());
   CHECK(sys.neighbourRebuilds() == before + 1);
-  model::System fresh(p, pile);
+  model::System freshSystem(p, pile);
+  engine::ForceEngine fresh(freshSystem);
   std::vector<double> acc2(2 * sys.grainCount());
   fresh.accelerations(0.0, s.data(), acc2.data());
   for (std::size_t k = 0; k < acc.size(); ++k) CHECK(acc[k] == acc2[k]);

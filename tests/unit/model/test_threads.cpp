@@ -9,8 +9,8 @@
 #include "grainpile/integrate/verlet_integrator.hpp"
 #include "model_fixtures.hpp"
 
-// numerics.threads = 2: each thread drifts, evaluates and kicks its own grains. The
-// promise is bitwise the one-thread results, rebuilds and errors included.
+// Verlet on two threads (numerics.threads = 2): each thread drifts, evaluates and kicks its
+// own grains. The promise is bitwise the one-thread results, rebuilds and errors included.
 
 using namespace grainpile;
 
@@ -36,36 +36,36 @@ model::Pile movingPile(const Case& c, std::uint64_t seed) {
   return model::buildPile(pp, GrainParams{});
 }
 
-ModelParams paramsFor(const Case& c, int threads) {
+ModelParams paramsFor(const Case& c) {
   ModelParams p = test::modelParams(c.type, 0.5, 0.75);
   p.hertz.tsujiDamping = c.tsuji;
   p.base.type = c.base;
-  p.threads = threads;
   return p;
 }
 
 /// Verlet for `steps` steps of dt from the pile's initial state, tilted, with drag; with
 /// aux, one auxiliary component as the protocol carries the filtered roughness: a low-pass
 /// filter of the mean height of a few grains, dz/dt = (<y> - z) / tau.
-State run(const model::Pile& pile, const ModelParams& p, double dt, long steps,
+State run(const model::Pile& pile, const ModelParams& p, int threads, double dt, long steps,
           std::size_t* rebuilds = nullptr, bool aux = false) {
   model::System sys(p, pile);
   sys.setTilt(0.4);
   sys.setDragRate(5.0);
   const std::size_t n = pile.grainCount();
-  integrate::SystemDynamics dyn(sys, aux ? 1 : 0, [n](double, const double* y, double* zDot) {
+  engine::ForceEngine engine(sys);
+  integrate::SystemDynamics dyn(engine, aux ? 1 : 0, [n](double, const double* y, double* zDot) {
     double mean = 0.0;
     for (std::size_t i = n - 20; i < n; ++i) mean += y[n + i] / 20.0;
     zDot[0] = (mean - y[4 * n]) / 1e-3;
   });
-  integrate::VerletIntegrator verlet({dt});
+  integrate::VerletIntegrator verlet({dt, threads});
   State s = pile.initial;
   if (aux) {
     s.auxCount = 1;
     s.values.push_back(0.0);
   }
   verlet.advance(dyn, s, double(steps) * dt, nullptr, nullptr);
-  if (rebuilds) *rebuilds = sys.neighbourRebuilds();
+  if (rebuilds) *rebuilds = engine.neighbourRebuilds();
   return s;
 }
 
@@ -86,8 +86,8 @@ TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][
   for (const Case& c : cases) {
     const model::Pile pile = movingPile(c, 11);
     std::size_t rebuilds = 0;
-    const State one = run(pile, paramsFor(c, 1), 2e-6, 3000, &rebuilds);
-    const State two = run(pile, paramsFor(c, 2), 2e-6, 3000);
+    const State one = run(pile, paramsFor(c), 1, 2e-6, 3000, &rebuilds);
+    const State two = run(pile, paramsFor(c), 2, 2e-6, 3000);
     INFO("model " << (c.type == ModelType::A ? "A" : "B") << ", base "
                   << (c.base == BaseType::ImmobileRow ? "row" : "cosine") << ", tsuji " << c.tsuji
                   << ", spread " << c.sizeSpread << ", along x " << c.alongX << ", rebuilds "
@@ -101,8 +101,8 @@ TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][
 TEST_CASE("Two threads carry an auxiliary component bitwise as one thread does", "[model][threads]") {
   const Case c{ModelType::B, BaseType::ImmobileRow, false, 0.05, true};
   const model::Pile pile = movingPile(c, 2);
-  const State one = run(pile, paramsFor(c, 1), 2e-6, 2000, nullptr, true);
-  const State two = run(pile, paramsFor(c, 2), 2e-6, 2000, nullptr, true);
+  const State one = run(pile, paramsFor(c), 1, 2e-6, 2000, nullptr, true);
+  const State two = run(pile, paramsFor(c), 2, 2e-6, 2000, nullptr, true);
   REQUIRE(one.auxCount == 1);
   CHECK(one.values.back() != 0.0);  // the filter moved
   CHECK(two.values == one.values);  // bitwise, the aux component included
@@ -115,10 +115,10 @@ TEST_CASE("A blow-up on two threads stops with the one-thread error and the step
   std::string what[2];
   State state[2];
   for (int threads = 1; threads <= 2; ++threads) {
-    model::System sys(paramsFor(c, threads), pile);
+    model::System sys(paramsFor(c), pile);
     sys.setTilt(0.4);
     integrate::SystemDynamics dyn(sys);
-    integrate::VerletIntegrator verlet({3e-4});  // far too long a step: grains collide hard
+    integrate::VerletIntegrator verlet({3e-4, threads});  // far too long: grains collide hard
     State s = pile.initial;
     try {
       verlet.advance(dyn, s, 1.0, nullptr, nullptr);

@@ -20,11 +20,13 @@ class Prescribed final : public integrate::Dynamics {
       : ax_(std::move(ax)), ay_(std::move(ay)), filter_(filter) {}
   std::size_t grainCount() const override { return ax_.size(); }
   std::size_t auxCount() const override { return filter_ ? 1 : 0; }
-  void accelerations(double, const double*, double* acc) const override {
-    for (std::size_t i = 0; i < ax_.size(); ++i) {
+  unsigned rangeAccelerations(double, const double*, std::size_t lo, std::size_t hi,
+                              double* acc) const override {
+    for (std::size_t i = lo; i < hi; ++i) {
       acc[i] = ax_[i];
       acc[ax_.size() + i] = ay_[i];
     }
+    return 0;
   }
   void auxRates(double, const double* y, double* zDot) const override { zDot[0] = filter_->rate(y); }
   bool velocityDependent() const override { return false; }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "grainpile/engine/force_engine.hpp"
 #include "../model/model_fixtures.hpp"
 #include "grainpile/core/error.hpp"
 #include "grainpile/protocol/tilt_protocol.hpp"
@@ -188,8 +189,9 @@ TEST_CASE("Kinetic energy beyond ten times the energy budget stops the run namin
   system.setTilt(0.3);
   State s = pile.initial;
   // The lowest potential energy bounds the potential energy of the state from below.
-  REQUIRE(system.lowestPotentialEnergy() < system.potentialEnergy(s.data()));
-  const double budget = system.kineticEnergy(s.data()) + system.potentialEnergy(s.data()) - system.lowestPotentialEnergy();
+  engine::ForceEngine engine(system);
+  REQUIRE(system.lowestPotentialEnergy() < engine.potentialEnergy(s.data()));
+  const double budget = system.kineticEnergy(s.data()) + engine.potentialEnergy(s.data()) - system.lowestPotentialEnergy();
   REQUIRE_NOTHROW(system.checkKineticEnergy(0.5, s.data(), 10 * budget));
   s.velX()[4] = 50.0;  // 0.55 J on one grain
   try {
@@ -198,6 +200,7 @@ TEST_CASE("Kinetic energy beyond ten times the energy budget stops the run namin
   } catch (const NumericalError& e) {
     REQUIRE(e.grain() == 4);
     REQUIRE(e.time() == 0.5);
-    REQUIRE_THAT(std::string(e.what()), Catch::Contains("kinetic energy") && Catch::Contains("integrator.dt"));
+    // The model names no integrator setting; the protocol adds the integrator's hint.
+    REQUIRE_THAT(std::string(e.what()), Catch::Contains("kinetic energy") && Catch::Contains("fastest"));
   }
 }
