@@ -64,7 +64,7 @@ target_compile_options(grainpile PRIVATE -fopenmp-simd -fno-math-errno -fno-trap
 target_link_libraries(grainpile
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial GSL::gsl)
-# numerics.threads = 2: a helper thread per System (src/model/helper_thread.hpp).
+# numerics.threads = 2: the Verlet integrator's helper thread (src/integrate/helper_thread.hpp).
 find_package(Threads REQUIRED)
 target_link_libraries(grainpile PRIVATE Threads::Threads)
 

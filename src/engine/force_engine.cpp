@@ -172,7 +172,7 @@ void ForceEngine::sumForces(const Law& law, const double* y, std::size_t lo, std
   }
 
   const model::Walls& walls = system_.walls();
-  for (std::size_t e = w.wallGrains.from(lo); e < w.wallGrains.from(hi); ++e) {
+  for (std::size_t e = w.wallGrains.from(lo), end = w.wallGrains.from(hi); e < end; ++e) {
     const std::uint32_t i = w.wallGrains.grain[e];
     double fx;
     if (walls.force(law, x[i], vx[i], radius[i], mass[i], fx)) force[i][0] += fx;
@@ -180,16 +180,16 @@ void ForceEngine::sumForces(const Law& law, const double* y, std::size_t lo, std
 
   if (system_.baseType() == BaseType::ImmobileRow) {
     const Vec2* const baseForce = reinterpret_cast<const Vec2*>(w.baseForce.data());
-    for (std::size_t e = w.baseGrain.from(lo); e < w.baseGrain.from(hi); ++e)
+    for (std::size_t e = w.baseGrain.from(lo), end = w.baseGrain.from(hi); e < end; ++e)
       force[w.baseGrain.grain[e]] += baseForce[e];
   } else {
     const model::CosineBase& base = system_.cosineBase();
-    for (std::size_t e = w.floorGrains.from(lo); e < w.floorGrains.from(hi); ++e) {
+    for (std::size_t e = w.floorGrains.from(lo), end = w.floorGrains.from(hi); e < end; ++e) {
       const std::uint32_t i = w.floorGrains.grain[e];
       double fy;
       if (base.floorForce(law, h[i], vy[i], radius[i], mass[i], fy)) force[i][1] += fy;
     }
-    for (std::size_t e = w.bandGrains.from(lo); e < w.bandGrains.from(hi); ++e) {
+    for (std::size_t e = w.bandGrains.from(lo), end = w.bandGrains.from(hi); e < end; ++e) {
       const std::uint32_t i = w.bandGrains.grain[e];
       double fx, fy;
       if (!base.corrugationForce(x[i], h[i], fx, fy)) continue;

@@ -292,6 +292,8 @@ TEST_CASE("An exception from the dynamics propagates out of ARKODE unchanged", "
   } catch (const NumericalError& e) {
     CHECK(e.cause() == "test force failure");
     CHECK(e.time() > 0.5);
+    // The integrator names its own setting.
+    CHECK(std::string(e.what()).find("(try a tighter integrator.rtol)") != std::string::npos);
   }
   // The state is a consistent solution point before the failure (here: the start).
   CHECK(s.time <= 0.5);

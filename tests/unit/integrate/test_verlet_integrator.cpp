@@ -254,7 +254,10 @@ TEST_CASE("An exception from the dynamics leaves Verlet at the last completed st
   const double dt = 1.0 / 64.0;
   VerletIntegrator verlet({dt});
   State s = problem.initialState();
-  CHECK_THROWS_AS(verlet.advance(failing, s, 1.0, nullptr, nullptr), NumericalError);
+  // The integrator names its own setting.
+  CHECK_THROWS_WITH(verlet.advance(failing, s, 1.0, nullptr, nullptr),
+                    Catch::Contains("test force failure") &&
+                        Catch::Contains("(try a smaller integrator.dt)"));
   CHECK(s.time == 0.5);  // the step to 0.5 + dt failed
   CHECK(maxError(s, problem.exact(problem.initialState(), 0.5)) < 1e-3);
   // The integrator recovers with working dynamics.

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -143,4 +144,36 @@ TEST_CASE("The neighbour list stays correct for states far from its last build",
   std::vector<double> acc2(2 * sys.grainCount());
   fresh.accelerations(0.0, s.data(), acc2.data());
   for (std::size_t k = 0; k < acc.size(); ++k) CHECK(acc[k] == acc2[k]);
+}
+
+TEST_CASE("pile.order = x numbers the same pile by increasing x", "[model][pile]") {
+  PileParams pp;
+  pp.layerCounts = {20, 19, 20, 19};
+  pp.displacementAmplitude = 1e-5;
+  pp.velocityAmplitude = 0.01;
+  pp.sizeSpread = 0.05;
+  pp.vacancyFraction = 0.1;
+  pp.seed = 3;
+  const model::Pile layers = model::buildPile(pp, GrainParams{});
+  pp.orderAlongX = true;
+  const model::Pile alongX = model::buildPile(pp, GrainParams{});
+  const std::size_t n = layers.grainCount();
+  REQUIRE(alongX.grainCount() == n);
+  const double* x = alongX.initial.data();
+  CHECK(std::is_sorted(x, x + n));
+  CHECK_FALSE(std::is_sorted(layers.initial.data(), layers.initial.data() + n));
+  // Every grain of one numbering is in the other, with its radius, mass, layer and state.
+  using Grain = std::vector<double>;
+  auto grains = [](const model::Pile& p) {
+    const std::size_t m = p.grainCount();
+    std::vector<Grain> out;
+    for (std::size_t i = 0; i < m; ++i) {
+      Grain g{p.radius[i], p.mass[i], double(p.layer[i])};
+      for (std::size_t b = 0; b < 4; ++b) g.push_back(p.initial.values[b * m + i]);
+      out.push_back(g);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  CHECK(grains(alongX) == grains(layers));
 }

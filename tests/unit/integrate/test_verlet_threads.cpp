@@ -5,9 +5,10 @@
 #include <vector>
 
 #include "grainpile/core/error.hpp"
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/integrate/system_dynamics.hpp"
 #include "grainpile/integrate/verlet_integrator.hpp"
-#include "model_fixtures.hpp"
+#include "../model/model_fixtures.hpp"
 
 // Verlet on two threads (numerics.threads = 2): each thread drifts, evaluates and kicks its
 // own grains. The promise is bitwise the one-thread results, rebuilds and errors included.
@@ -71,7 +72,7 @@ State run(const model::Pile& pile, const ModelParams& p, int threads, double dt,
 
 }  // namespace
 
-TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][threads]") {
+TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[integrate][threads]") {
   const Case cases[] = {
       {ModelType::A, BaseType::ImmobileRow, false, 0.0, true},
       {ModelType::A, BaseType::ImmobileRow, false, 0.05, true},
@@ -98,7 +99,7 @@ TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][
   }
 }
 
-TEST_CASE("Two threads carry an auxiliary component bitwise as one thread does", "[model][threads]") {
+TEST_CASE("Two threads carry an auxiliary component bitwise as one thread does", "[integrate][threads]") {
   const Case c{ModelType::B, BaseType::ImmobileRow, false, 0.05, true};
   const model::Pile pile = movingPile(c, 2);
   const State one = run(pile, paramsFor(c), 1, 2e-6, 2000, nullptr, true);
@@ -109,7 +110,7 @@ TEST_CASE("Two threads carry an auxiliary component bitwise as one thread does",
 }
 
 TEST_CASE("A blow-up on two threads stops with the one-thread error and the step start",
-          "[model][threads]") {
+          "[integrate][threads]") {
   const Case c{ModelType::A, BaseType::ImmobileRow, false, 0.0, true};
   const model::Pile pile = movingPile(c, 5);
   std::string what[2];
@@ -134,36 +135,4 @@ TEST_CASE("A blow-up on two threads stops with the one-thread error and the step
   CHECK(what[1] == what[0]);
   CHECK(state[1].time == state[0].time);
   CHECK(state[1].values == state[0].values);  // restored to the start of the failed step
-}
-
-TEST_CASE("pile.order = x numbers the same pile by increasing x", "[model][pile]") {
-  PileParams pp;
-  pp.layerCounts = {20, 19, 20, 19};
-  pp.displacementAmplitude = 1e-5;
-  pp.velocityAmplitude = 0.01;
-  pp.sizeSpread = 0.05;
-  pp.vacancyFraction = 0.1;
-  pp.seed = 3;
-  const model::Pile layers = model::buildPile(pp, GrainParams{});
-  pp.orderAlongX = true;
-  const model::Pile alongX = model::buildPile(pp, GrainParams{});
-  const std::size_t n = layers.grainCount();
-  REQUIRE(alongX.grainCount() == n);
-  const double* x = alongX.initial.data();
-  CHECK(std::is_sorted(x, x + n));
-  CHECK_FALSE(std::is_sorted(layers.initial.data(), layers.initial.data() + n));
-  // Every grain of one numbering is in the other, with its radius, mass, layer and state.
-  using Grain = std::vector<double>;
-  auto grains = [](const model::Pile& p) {
-    const std::size_t m = p.grainCount();
-    std::vector<Grain> out;
-    for (std::size_t i = 0; i < m; ++i) {
-      Grain g{p.radius[i], p.mass[i], double(p.layer[i])};
-      for (std::size_t b = 0; b < 4; ++b) g.push_back(p.initial.values[b * m + i]);
-      out.push_back(g);
-    }
-    std::sort(out.begin(), out.end());
-    return out;
-  };
-  CHECK(grains(alongX) == grains(layers));
 }
