@@ -1,7 +1,7 @@
 #pragma once
 /**
  * The vectorised loops of the force engine (internal to the library). Each is compiled for
- * AVX-512, AVX2 and the baseline instruction set (simd_clones.hpp) and gives the same bits
+ * AVX-512, AVX2 and the baseline instruction set (GRAINPILE_CLONES) and gives the same bits
  * in every version: IEEE +, -, *, /, sqrt only, no fused multiply-add.
  */
 #include <cstddef>

@@ -5,10 +5,11 @@
  * an embedding (an error estimate); and, for the tables whose last stage sits at c = 1
  * without being "first same as last", a repaired copy (fsalRepairedTable()).
  */
+#include <cstdio>  // FILE, which the SUNDIALS headers use
+
 #include <arkode/arkode.h>
 #include <arkode/arkode_butcher.h>
 #include <arkode/arkode_butcher_erk.h>
-#include <cstdio>
 
 #include <string>
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
 /// The per-grain loops of the velocity Verlet step (internal to the library), compiled for
-/// several instruction sets with the same bits (simd_clones.hpp).
+/// several instruction sets with the same bits (GRAINPILE_CLONES).
 #include <cstddef>
 
 namespace grainpile::integrate::verlet_kernels {

@@ -5,7 +5,7 @@
  *
  *   a_i = (sum_j F_ij + F_wall,i + F_base,i) / m_i + g - b v_i,   i in [lo, hi),
  *
- * and the potential energy of a state. It keeps a Verlet neighbour list (neighbour_list.hpp)
+ * and the potential energy of a state. It keeps a Verlet neighbour list (NeighbourList)
  * and, from each list build, the candidate lists of the grains that may touch a side wall,
  * a base disk, the floor or the corrugation band (those within the skin of it at the build).
  *

@@ -15,6 +15,7 @@
  * parameters, sigma = 2 r; V0 [J].
  */
 #include <cmath>
+#include <utility>
 #include <vector>
 
 namespace grainpile::model {

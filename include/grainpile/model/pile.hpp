@@ -1,6 +1,6 @@
 #pragma once
 /**
- * The pile's geometry and its prepared initial state (PHYSICS.md "The pile", "Preparation").
+ * The pile's geometry and its prepared initial state (docs/physics.md "The pile", "Preparation").
  *
  * Box frame: x along the base from the left (upslope) wall at x = 0 to the right (downslope)
  * wall at x = L; y normal to the base, measured from the centres of the immobile base row.

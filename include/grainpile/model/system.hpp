@@ -1,8 +1,8 @@
 #pragma once
 /**
  * The grain-pile model (docs/physics.md): N disks in the box of a Pile, with one pair law
- * (model A exp-6 or model B Hertz, contact_law.hpp), the side walls (walls.hpp), the
- * corrugated base (base.hpp) and tilted gravity:
+ * (model A Exp6Law or model B HertzLaw), the side walls (Walls), the corrugated base
+ * (BaseRow or CosineBase) and tilted gravity:
  *
  *   m_i a_i = sum_j F_ij + F_wall,i + F_base,i + m_i g (sin Theta, -cos Theta) - m_i b v_i
  *
@@ -15,7 +15,7 @@
  * the base; the kinetic energy is checked against an energy budget (checkKineticEnergy,
  * lowestPotentialEnergy).
  * The System describes; evaluating its forces over a state is the force engine's work
- * (engine/force_engine.hpp).
+ * (engine::ForceEngine).
  */
 #include <cstddef>
 #include <memory>
