@@ -55,7 +55,7 @@ std::vector<double> inPieces(engine::ForceEngine& engine, const State& s,
 
 }  // namespace
 
-TEST_CASE("The range entry over [0, N) in pieces gives bitwise the whole-range accelerations",
+TEST_CASE("The range entry over all grains in pieces gives bitwise the whole-range accelerations",
           "[engine]") {
   const Case cases[] = {
       {ModelType::A, BaseType::ImmobileRow, 0.0},
