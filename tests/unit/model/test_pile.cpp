@@ -103,6 +103,10 @@ TEST_CASE("Bad model parameters are refused naming the parameter and its range",
   p = ModelParams{};
   p.settlingDragRate = -1;
   CHECK_THROWS_WITH(model::System(p, pile), Catch::Contains("prepare.drag_rate"));
+  // The tilt is set by the protocol, not by a key: the message names the quantity.
+  model::System sys(ModelParams{}, pile);
+  CHECK_THROWS_WITH(sys.setTilt(0.5 * M_PI), "tilt must be in (-90, 90) deg (got 90 deg)");
+  CHECK_THROWS_AS(sys.setTilt(std::nan("")), ConfigError);
 }
 
 TEST_CASE("Blow-ups stop with the time, the grain and the cause", "[model]") {
