@@ -74,7 +74,7 @@ target_link_libraries(grainpile
 if(GRAINPILE_SANITIZE OR GRAINPILE_FUZZ)
   target_link_options(grainpile INTERFACE -fsanitize=address,undefined)
 endif()
-# numerics.threads = 2: a helper thread per System (src/model/helper_thread.hpp).
+# integrator.threads = 2: the Verlet integrator's helper thread (src/integrate/helper_thread.hpp).
 find_package(Threads REQUIRED)
 target_link_libraries(grainpile PRIVATE Threads::Threads)
 

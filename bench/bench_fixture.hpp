@@ -112,7 +112,7 @@ inline const SettledPile& settledPile(ModelType type, PileSize size) {
   return *slot;
 }
 
-/// The same settled pile numbered along x (pile.order = "x", what numerics.threads = 2 needs).
+/// The same settled pile numbered along x (pile.order = "x", what integrator.threads = 2 needs).
 inline const SettledPile& settledPileAlongX(ModelType type, PileSize size) {
   static std::map<std::pair<int, int>, std::unique_ptr<SettledPile>> cache;
   auto& slot = cache[{int(type), int(size)}];
@@ -124,10 +124,9 @@ inline const SettledPile& settledPileAlongX(ModelType type, PileSize size) {
   return *slot;
 }
 
-/// A System for the settled pile at the settling tilt, drag off; threads: numerics.threads.
-inline std::unique_ptr<model::System> makeSystem(const SettledPile& sp, int threads = 1) {
+/// A System for the settled pile at the settling tilt, drag off.
+inline std::unique_ptr<model::System> makeSystem(const SettledPile& sp) {
   ModelParams params = sp.params;
-  params.threads = threads;
   auto sys = std::make_unique<model::System>(params, sp.pile);
   sys->setTilt(kSettleTiltDeg * M_PI / 180.0);
   sys->setDragRate(0.0);

@@ -119,6 +119,8 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
   protocol_.validate();
   observe_.validate();
   system_ = std::make_unique<model::System>(modelParams_, pile_);
+  engine_ = std::make_unique<engine::ForceEngine>(*system_);
+  integratorParams_.verlet.threads = modelParams_.threads;
   integrator_ = makeIntegrator(integratorParams_);
   rule_ = observe_.surface.value_or(pile_.perfectLattice ? observe::SurfaceRule::Lattice
                                                          : observe::SurfaceRule::Geometric);
@@ -150,16 +152,24 @@ std::uint64_t TiltProtocol::tiltCount() const {
 }
 
 void TiltProtocol::checkEnergy(double t, const double* y, double budget) const {
-  system_->checkKineticEnergy(t, y, kEnergyBudgetFactor * budget);
+  try {
+    system_->checkKineticEnergy(t, y, kEnergyBudgetFactor * budget);
+  } catch (const NumericalError& e) {
+    throw NumericalError(e.cause(), e.time(), e.grain(),
+                         integratorParams_.kind == IntegratorKind::Verlet
+                             ? integrate::VerletIntegrator::kBlowUpHint
+                             : integrate::ArkodeIntegrator::kBlowUpHint);
+  }
 }
 
 namespace {
 
 /// E_b = K + U - U_min at the stage's start, at least N m g sigma (never 0).
-double energyBudget(const model::System& system, const double* y, double sigma) {
+double energyBudget(engine::ForceEngine& engine, const double* y, double sigma) {
+  const model::System& system = engine.system();
   double floor = 0.0;
   for (double m : system.mass()) floor += m * system.params().gravity * sigma;
-  const double budget = system.kineticEnergy(y) + system.potentialEnergy(y) - system.lowestPotentialEnergy();
+  const double budget = system.kineticEnergy(y) + engine.potentialEnergy(y) - system.lowestPotentialEnergy();
   return std::max(budget, floor);
 }
 
@@ -186,9 +196,9 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   const double wallBase = result.wallSeconds;
   system_->setTilt(protocol_.tiltStartDeg * kDeg);
   system_->setDragRate(modelParams_.settlingDragRate);
-  integrate::SystemDynamics dynamics(*system_);
+  integrate::SystemDynamics dynamics(*engine_);
   restartIntegrator();
-  if (ps.chunks == 0) ps.energyBudget = energyBudget(*system_, ps.state.data(), grainDiameter());
+  if (ps.chunks == 0) ps.energyBudget = energyBudget(*engine_, ps.state.data(), grainDiameter());
   const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
   State& state = ps.state;
   const double dt = protocol_.checkInterval;
@@ -276,7 +286,7 @@ TiltProtocol::TiltRun::TiltRun(const TiltProtocol& protocol, const TiltProgress&
       wallBase(tp.result.wallSeconds),
       filtered(tp.sets, protocol.system_->grainCount(), protocol.observe_.roughnessSignal,
                protocol.observe_.filterTime),
-      dynamics(*protocol.system_, 1, [this](double, const double* y, double* zDot) { zDot[0] = filtered.rate(y); }),
+      dynamics(*protocol.engine_, 1, [this](double, const double* y, double* zDot) { zDot[0] = filtered.rate(y); }),
       onset(tp.sets.surface, tp.start, protocol.observe_.onsetDistance * protocol.grainDiameter(),
             protocol.observe_.onsetQuantile),
       events(tiltEvents(onset, filtered)),
@@ -339,7 +349,7 @@ void TiltProtocol::beginTilt(ProtocolState& ps, ProtocolSink& sink, bool fresh) 
 
 void TiltProtocol::setTiltReferences(const TiltRun& run, ProtocolState& ps) const {
   ps.state = withAux(ps.tilt.start, run.filtered.signal(ps.tilt.start.data()));
-  ps.energyBudget = energyBudget(*system_, ps.state.data(), grainDiameter());
+  ps.energyBudget = energyBudget(*engine_, ps.state.data(), grainDiameter());
 }
 
 integrate::AdvanceResult TiltProtocol::advanceChunk(TiltRun& run, ProtocolState& ps) {
@@ -395,7 +405,7 @@ double TiltProtocol::reportChunk(TiltRun& run, const ProtocolState& ps, Protocol
   deliverRows(run, sink);
   checkEnergy(state.time, state.data(), ps.energyBudget);
   const double kinetic = system_->kineticEnergy(state.data());
-  sink.onEnergy(run.tiltDeg, state.time, kinetic, system_->potentialEnergy(state.data()), state.aux()[0]);
+  sink.onEnergy(run.tiltDeg, state.time, kinetic, engine_->potentialEnergy(state.data()), state.aux()[0]);
   sink.onProgress(run.tiltDeg, state.time, ps.tilt.tEnd);
   return kinetic;
 }

@@ -10,6 +10,7 @@
 
 #include "grainpile/core/error.hpp"
 #include "grainpile/core/params.hpp"
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/model/pile.hpp"
 #include "grainpile/model/system.hpp"
 #include "grainpile/version.hpp"
@@ -31,8 +32,9 @@ int main() {
     model::System system(params, pile);
     system.setTilt(0.0);
 
+    engine::ForceEngine forces(system);
     std::vector<double> acc(2 * 3);
-    system.accelerations(0.0, pile.initial.data(), acc.data());
+    forces.accelerations(0.0, pile.initial.data(), acc.data());
     const double g = params.gravity;
     // Pair forces: F = m (a - g_vec), g_vec = (0, -g).
     const double f0x = m * acc[0], f0y = m * (acc[3] + g);

@@ -1,8 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/core/error.hpp"
 #include "model_fixtures.hpp"
 
@@ -101,11 +103,16 @@ TEST_CASE("Bad model parameters are refused naming the parameter and its range",
   p = ModelParams{};
   p.settlingDragRate = -1;
   CHECK_THROWS_WITH(model::System(p, pile), Catch::Contains("model.settling_drag_rate"));
+  // The tilt is set by the protocol, not by a key: the message names the quantity.
+  model::System sys(ModelParams{}, pile);
+  CHECK_THROWS_WITH(sys.setTilt(0.5 * M_PI), "tilt must be in (-90, 90) deg (got 90 deg)");
+  CHECK_THROWS_AS(sys.setTilt(std::nan("")), ConfigError);
 }
 
 TEST_CASE("Blow-ups stop with the time, the grain and the cause", "[model]") {
   const model::Pile pile = test::smallPile({5, 4}, 0.0);
-  model::System sys(ModelParams{}, pile);
+  model::System system(ModelParams{}, pile);
+  engine::ForceEngine sys(system);
   std::vector<double> acc(2 * sys.grainCount());
   State s = pile.initial;
   s.posX()[3] = std::nan("");
@@ -127,7 +134,8 @@ TEST_CASE("The neighbour list stays correct for states far from its last build",
   model::Pile pile = test::smallPile({12, 11, 12}, 3e-6, 5);
   ModelParams p = test::modelParams(ModelType::B, 0.0, 0.75);
   p.maxOverlapFraction = 0.9;
-  model::System sys(p, pile);
+  model::System system(p, pile);
+  engine::ForceEngine sys(system);
   std::vector<double> acc(2 * sys.grainCount());
   State s = pile.initial;
   sys.accelerations(0.0, s.data(), acc.data());
@@ -135,8 +143,41 @@ TEST_CASE("The neighbour list stays correct for states far from its last build",
   s.posX()[4] += 1.5e-3;  // move one grain most of a diameter: must trigger a rebuild
   sys.accelerations(0.0, s.data(), acc.data());
   CHECK(sys.neighbourRebuilds() == before + 1);
-  model::System fresh(p, pile);
+  model::System freshSystem(p, pile);
+  engine::ForceEngine fresh(freshSystem);
   std::vector<double> acc2(2 * sys.grainCount());
   fresh.accelerations(0.0, s.data(), acc2.data());
   for (std::size_t k = 0; k < acc.size(); ++k) CHECK(acc[k] == acc2[k]);
+}
+
+TEST_CASE("pile.order = x numbers the same pile by increasing x", "[model][pile]") {
+  PileParams pp;
+  pp.layerCounts = {20, 19, 20, 19};
+  pp.displacementAmplitude = 1e-5;
+  pp.velocityAmplitude = 0.01;
+  pp.sizeSpread = 0.05;
+  pp.vacancyFraction = 0.1;
+  pp.seed = 3;
+  const model::Pile layers = model::buildPile(pp, GrainParams{});
+  pp.orderAlongX = true;
+  const model::Pile alongX = model::buildPile(pp, GrainParams{});
+  const std::size_t n = layers.grainCount();
+  REQUIRE(alongX.grainCount() == n);
+  const double* x = alongX.initial.data();
+  CHECK(std::is_sorted(x, x + n));
+  CHECK_FALSE(std::is_sorted(layers.initial.data(), layers.initial.data() + n));
+  // Every grain of one numbering is in the other, with its radius, mass, layer and state.
+  using Grain = std::vector<double>;
+  auto grains = [](const model::Pile& p) {
+    const std::size_t m = p.grainCount();
+    std::vector<Grain> out;
+    for (std::size_t i = 0; i < m; ++i) {
+      Grain g{p.radius[i], p.mass[i], double(p.layer[i])};
+      for (std::size_t b = 0; b < 4; ++b) g.push_back(p.initial.values[b * m + i]);
+      out.push_back(g);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  CHECK(grains(alongX) == grains(layers));
 }

@@ -5,12 +5,13 @@
 #include <vector>
 
 #include "grainpile/core/error.hpp"
+#include "grainpile/engine/force_engine.hpp"
 #include "grainpile/integrate/system_dynamics.hpp"
 #include "grainpile/integrate/verlet_integrator.hpp"
-#include "model_fixtures.hpp"
+#include "../model/model_fixtures.hpp"
 
-// numerics.threads = 2: each thread drifts, evaluates and kicks its own grains. The
-// promise is bitwise the one-thread results, rebuilds and errors included.
+// Verlet on two threads (integrator.threads = 2): each thread drifts, evaluates and kicks its
+// own grains. The promise is bitwise the one-thread results, rebuilds and errors included.
 
 using namespace grainpile;
 
@@ -36,42 +37,42 @@ model::Pile movingPile(const Case& c, std::uint64_t seed) {
   return model::buildPile(pp, GrainParams{});
 }
 
-ModelParams paramsFor(const Case& c, int threads) {
+ModelParams paramsFor(const Case& c) {
   ModelParams p = test::modelParams(c.type, 0.5, 0.75);
   p.hertz.tsujiDamping = c.tsuji;
   p.base.type = c.base;
-  p.threads = threads;
   return p;
 }
 
 /// Verlet for `steps` steps of dt from the pile's initial state, tilted, with drag; with
 /// aux, one auxiliary component as the protocol carries the filtered roughness: a low-pass
 /// filter of the mean height of a few grains, dz/dt = (<y> - z) / tau.
-State run(const model::Pile& pile, const ModelParams& p, double dt, long steps,
+State run(const model::Pile& pile, const ModelParams& p, int threads, double dt, long steps,
           std::size_t* rebuilds = nullptr, bool aux = false) {
   model::System sys(p, pile);
   sys.setTilt(0.4);
   sys.setDragRate(5.0);
   const std::size_t n = pile.grainCount();
-  integrate::SystemDynamics dyn(sys, aux ? 1 : 0, [n](double, const double* y, double* zDot) {
+  engine::ForceEngine engine(sys);
+  integrate::SystemDynamics dyn(engine, aux ? 1 : 0, [n](double, const double* y, double* zDot) {
     double mean = 0.0;
     for (std::size_t i = n - 20; i < n; ++i) mean += y[n + i] / 20.0;
     zDot[0] = (mean - y[4 * n]) / 1e-3;
   });
-  integrate::VerletIntegrator verlet({dt});
+  integrate::VerletIntegrator verlet({dt, threads});
   State s = pile.initial;
   if (aux) {
     s.auxCount = 1;
     s.values.push_back(0.0);
   }
   verlet.advance(dyn, s, double(steps) * dt, nullptr, nullptr);
-  if (rebuilds) *rebuilds = sys.neighbourRebuilds();
+  if (rebuilds) *rebuilds = engine.neighbourRebuilds();
   return s;
 }
 
 }  // namespace
 
-TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][threads]") {
+TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[integrate][threads]") {
   const Case cases[] = {
       {ModelType::A, BaseType::ImmobileRow, false, 0.0, true},
       {ModelType::A, BaseType::ImmobileRow, false, 0.05, true},
@@ -86,8 +87,8 @@ TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][
   for (const Case& c : cases) {
     const model::Pile pile = movingPile(c, 11);
     std::size_t rebuilds = 0;
-    const State one = run(pile, paramsFor(c, 1), 2e-6, 3000, &rebuilds);
-    const State two = run(pile, paramsFor(c, 2), 2e-6, 3000);
+    const State one = run(pile, paramsFor(c), 1, 2e-6, 3000, &rebuilds);
+    const State two = run(pile, paramsFor(c), 2, 2e-6, 3000);
     INFO("model " << (c.type == ModelType::A ? "A" : "B") << ", base "
                   << (c.base == BaseType::ImmobileRow ? "row" : "cosine") << ", tsuji " << c.tsuji
                   << ", spread " << c.sizeSpread << ", along x " << c.alongX << ", rebuilds "
@@ -98,27 +99,27 @@ TEST_CASE("Two threads give bitwise the one-thread Verlet trajectory", "[model][
   }
 }
 
-TEST_CASE("Two threads carry an auxiliary component bitwise as one thread does", "[model][threads]") {
+TEST_CASE("Two threads carry an auxiliary component bitwise as one thread does", "[integrate][threads]") {
   const Case c{ModelType::B, BaseType::ImmobileRow, false, 0.05, true};
   const model::Pile pile = movingPile(c, 2);
-  const State one = run(pile, paramsFor(c, 1), 2e-6, 2000, nullptr, true);
-  const State two = run(pile, paramsFor(c, 2), 2e-6, 2000, nullptr, true);
+  const State one = run(pile, paramsFor(c), 1, 2e-6, 2000, nullptr, true);
+  const State two = run(pile, paramsFor(c), 2, 2e-6, 2000, nullptr, true);
   REQUIRE(one.auxCount == 1);
   CHECK(one.values.back() != 0.0);  // the filter moved
   CHECK(two.values == one.values);  // bitwise, the aux component included
 }
 
 TEST_CASE("A blow-up on two threads stops with the one-thread error and the step start",
-          "[model][threads]") {
+          "[integrate][threads]") {
   const Case c{ModelType::A, BaseType::ImmobileRow, false, 0.0, true};
   const model::Pile pile = movingPile(c, 5);
   std::string what[2];
   State state[2];
   for (int threads = 1; threads <= 2; ++threads) {
-    model::System sys(paramsFor(c, threads), pile);
+    model::System sys(paramsFor(c), pile);
     sys.setTilt(0.4);
     integrate::SystemDynamics dyn(sys);
-    integrate::VerletIntegrator verlet({3e-4});  // far too long a step: grains collide hard
+    integrate::VerletIntegrator verlet({3e-4, threads});  // far too long: grains collide hard
     State s = pile.initial;
     try {
       verlet.advance(dyn, s, 1.0, nullptr, nullptr);
@@ -134,36 +135,4 @@ TEST_CASE("A blow-up on two threads stops with the one-thread error and the step
   CHECK(what[1] == what[0]);
   CHECK(state[1].time == state[0].time);
   CHECK(state[1].values == state[0].values);  // restored to the start of the failed step
-}
-
-TEST_CASE("pile.order = x numbers the same pile by increasing x", "[model][pile]") {
-  PileParams pp;
-  pp.layerCounts = {20, 19, 20, 19};
-  pp.displacementAmplitude = 1e-5;
-  pp.velocityAmplitude = 0.01;
-  pp.sizeSpread = 0.05;
-  pp.vacancyFraction = 0.1;
-  pp.seed = 3;
-  const model::Pile layers = model::buildPile(pp, GrainParams{});
-  pp.orderAlongX = true;
-  const model::Pile alongX = model::buildPile(pp, GrainParams{});
-  const std::size_t n = layers.grainCount();
-  REQUIRE(alongX.grainCount() == n);
-  const double* x = alongX.initial.data();
-  CHECK(std::is_sorted(x, x + n));
-  CHECK_FALSE(std::is_sorted(layers.initial.data(), layers.initial.data() + n));
-  // Every grain of one numbering is in the other, with its radius, mass, layer and state.
-  using Grain = std::vector<double>;
-  auto grains = [](const model::Pile& p) {
-    const std::size_t m = p.grainCount();
-    std::vector<Grain> out;
-    for (std::size_t i = 0; i < m; ++i) {
-      Grain g{p.radius[i], p.mass[i], double(p.layer[i])};
-      for (std::size_t b = 0; b < 4; ++b) g.push_back(p.initial.values[b * m + i]);
-      out.push_back(g);
-    }
-    std::sort(out.begin(), out.end());
-    return out;
-  };
-  CHECK(grains(alongX) == grains(layers));
 }
