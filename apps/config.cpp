@@ -271,7 +271,7 @@ void checkCombinations(const Reader& r, const RunConfig& c) {
                           "integrator.table", "integrator.max_step"})
       if (r.userSet(k)) refuse(k, "applies to integrator.method = \"arkode\" only (integrator.method is \"verlet\", whose step is integrator.dt)");
   } else {
-    if (c.model.threads != 1)
+    if (c.integrator.verlet.threads != 1)
       refuse("integrator.threads", "applies to integrator.method = \"verlet\" only (ARKODE's steps run on one thread)");
     if (r.userSet("integrator.dt"))
       refuse("integrator.dt", "applies to integrator.method = \"verlet\" only (ARKODE's steps follow integrator.rtol, or integrator.fixed_step)");
@@ -281,7 +281,7 @@ void checkCombinations(const Reader& r, const RunConfig& c) {
   }
   if (findKey("observe.displacement")->get(c) == "net" && r.userSet("observe.path_resolution"))
     refuse("observe.path_resolution", "applies to observe.displacement = \"path\" only (it is \"net\")");
-  if (c.model.threads == 2 && c.initialState.empty() && !c.pile.orderAlongX)
+  if (c.integrator.verlet.threads == 2 && c.initialState.empty() && !c.pile.orderAlongX)
     refuse("integrator.threads", "= 2 needs pile.order = \"x\": numbered layer by layer, the two threads' grains interleave along every layer and the step runs about 2 times slower than with one thread");
   if (c.model.base.type == BaseType::ImmobileRow && r.userSet("base.amplitude"))
     refuse("base.amplitude", "applies to base.type = \"cosine\" only (it is \"row\")");

@@ -232,7 +232,7 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(choice("integrator.method", FIELD(integrator.kind),
                      std::vector<std::pair<std::string, IntegratorKind>>{{"verlet", IntegratorKind::Verlet}, {"arkode", IntegratorKind::Arkode}},
                      "fixed-step velocity Verlet or ARKODE explicit RK with error control"));
-  s.push_back(integer("integrator.threads", FIELD(model.threads), closed(1, 2),
+  s.push_back(integer("integrator.threads", FIELD(integrator.verlet.threads), closed(1, 2),
                       "threads of a Verlet step (bitwise the same results; 2 keep the second core busy while a run steps)", "1 or 2"));
   s.push_back(number("integrator.dt", FIELD(integrator.verlet.timeStep), "s", leftOpen(0, 1e-3), "Verlet step"));
   s.push_back(text("integrator.table", FIELD(integrator.arkode.table),

@@ -276,8 +276,7 @@ void BM_Protocol(benchmark::State& st) {
   // Setup 3: the paper's step on two threads (integrator.threads = 2, pile.order = "x").
   const auto& sp = setup == 3 ? bench::settledPileAlongX(type, PileSize::Paper)
                               : bench::settledPile(type, PileSize::Paper);
-  ModelParams params = sp.params;
-  params.threads = setup == 3 ? 2 : 1;
+  const ModelParams& params = sp.params;
   protocol::ProtocolParams pp;
   pp.tiltStartDeg = bench::kSettleTiltDeg;
   pp.tiltStepDeg = 1.0;
@@ -295,6 +294,7 @@ void BM_Protocol(benchmark::State& st) {
   } else {
     ip.kind = protocol::IntegratorKind::Verlet;
     ip.verlet.timeStep = setup == 1 ? 2e-6 : 1e-7;
+    ip.verlet.threads = setup == 3 ? 2 : 1;
   }
   double wall = 0.0, cpu = 0.0, simulated = 0.0;
   std::size_t steps = 0, rhs = 0;

@@ -47,7 +47,6 @@ void ModelParams::validate() const {
                "model.neighbour_skin", neighbourSkin, "in (0, 1] (fraction of sigma)");
   requireParam(finite(maxOverlapFraction) && maxOverlapFraction > 0 && maxOverlapFraction < 1,
                "model.max_overlap", maxOverlapFraction, "in (0, 1) (fraction of sigma)");
-  requireParam(threads == 1 || threads == 2, "integrator.threads", threads, "1 or 2");
 }
 
 void PileParams::validate() const {

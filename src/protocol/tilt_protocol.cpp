@@ -120,7 +120,6 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
   observe_.validate();
   system_ = std::make_unique<model::System>(modelParams_, pile_);
   engine_ = std::make_unique<engine::ForceEngine>(*system_);
-  integratorParams_.verlet.threads = modelParams_.threads;
   integrator_ = makeIntegrator(integratorParams_);
   rule_ = observe_.surface.value_or(pile_.perfectLattice ? observe::SurfaceRule::Lattice
                                                          : observe::SurfaceRule::Geometric);

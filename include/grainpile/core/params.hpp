@@ -67,10 +67,6 @@ struct ModelParams {
   double neighbourSkin = 0.2;
   /// Model B: an overlap beyond this fraction of sigma is a blow-up, in (0, 1).
   double maxOverlapFraction = 0.2;
-  /// Threads of a Verlet step, 1 or 2 (the results are bitwise the same). With 2, each
-  /// thread drifts, evaluates and kicks its own grains (the pile split at the median x), and
-  /// the second one spins while a run steps.
-  int threads = 1;
   void validate() const;
 };
 
