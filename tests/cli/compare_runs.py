@@ -5,15 +5,25 @@ Every output file must exist in both and be byte-identical, except:
   - log.txt (wall times, resume notes) and checkpoint*.bin (written at different moments);
   - tilts.csv: compared without its wall_s column;
   - summary.json: compared as JSON without any "wall_s" field.
-  - with --except-config SECTION.KEY (repeatable): that configuration key in summary.json.
-Usage: compare_runs.py [--except-config SECTION.KEY ...] DIR_A DIR_B
+  - with --except-config SECTION.KEY (repeatable): that configuration key in summary.json;
+  - with --any-version: the version stamps ("grainpile X.Y.Z (REV)" in the '#' lines, and
+    summary.json's grainpile_version and git_revision), to compare two builds' outputs.
+Usage: compare_runs.py [--any-version] [--except-config SECTION.KEY ...] DIR_A DIR_B
        (exit 1 and a list of differences if they differ)
 """
 import csv
 import io
 import json
 import os
+import re
 import sys
+
+STAMP = re.compile(rb'grainpile [0-9.]+ \([^)]*\)')
+ANY_VERSION = False
+
+
+def stamped(data):
+    return STAMP.sub(b'grainpile VERSION', data) if ANY_VERSION else data
 
 SKIP = {'log.txt', 'checkpoint.bin', 'checkpoint.prev.bin', 'checkpoint.bin.tmp'}
 
@@ -29,8 +39,9 @@ def files(root):
 
 
 def strip_wall(value):
+    skip = {'wall_s', 'grainpile_version', 'git_revision'} if ANY_VERSION else {'wall_s'}
     if isinstance(value, dict):
-        return {k: strip_wall(v) for k, v in value.items() if k != 'wall_s'}
+        return {k: strip_wall(v) for k, v in value.items() if k not in skip}
     if isinstance(value, list):
         return [strip_wall(v) for v in value]
     return value
@@ -39,7 +50,7 @@ def strip_wall(value):
 def tilts_without_wall(path):
     with open(path) as f:
         lines = f.read().splitlines()
-    comments = [l for l in lines if l.startswith('#')]
+    comments = [stamped(l.encode()).decode() for l in lines if l.startswith('#')]
     rows = list(csv.reader(l for l in lines if not l.startswith('#')))
     if not rows:
         return comments, rows
@@ -70,7 +81,7 @@ def main(a, b, except_config=()):
         elif name == 'tilts.csv':
             if tilts_without_wall(pa) != tilts_without_wall(pb):
                 problems.append('tilts.csv differs (wall_s ignored)')
-        elif open(pa, 'rb').read() != open(pb, 'rb').read():
+        elif stamped(open(pa, 'rb').read()) != stamped(open(pb, 'rb').read()):
             problems.append('%s differs' % name)
     for p in problems:
         print('DIFF: ' + p)
@@ -81,6 +92,9 @@ def main(a, b, except_config=()):
 
 if __name__ == '__main__':
     args, skip = sys.argv[1:], []
+    if args and args[0] == '--any-version':
+        ANY_VERSION = True
+        args = args[1:]
     while len(args) > 2 and args[0] == '--except-config':
         skip.append(args[1])
         args = args[2:]

@@ -14,11 +14,11 @@ constexpr double kMeff = 2.2e-4;  // m/2 for m = 4.4e-4 kg
 const double kVref = std::sqrt(9.81 * 2e-3);
 }  // namespace
 
-TEST_CASE("The constant-dashpot calibration hits e = 0.75 at G = 0.1749 (PHYSICS.md cross-check)", "[model]") {
+TEST_CASE("The constant-dashpot calibration hits e = 0.75 at G = 0.1749 (docs/physics.md, Model B cross-check)", "[model]") {
   const double gamma = model::calibrateHertzDampingRate(kStiffness, kMeff, kVref, 0.75);
   const double c = gamma * kMeff;
   const double g = c * std::pow(kMeff, -0.6) * std::pow(kStiffness, -0.4) * std::pow(kVref, -0.2);
-  // PHYSICS.md quotes four digits.
+  // docs/physics.md quotes four digits.
   CHECK_THAT(g, WithinRel(0.1749, 1e-3));
   CHECK_THAT(model::hertzRestitution(kStiffness, kMeff, kVref, c, false), WithinRel(0.75, 1e-6));
 }
