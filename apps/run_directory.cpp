@@ -7,6 +7,7 @@
 
 #include "grainpile/core/constants.hpp"
 #include "grainpile/core/error.hpp"
+#include "grainpile/core/output_file.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -50,14 +51,7 @@ json RunDirectory::readSummary() const {
 }
 
 void RunDirectory::writeSummary(const json& summary) const {
-  const fs::path path = dir_ / run_files::kSummary;
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << std::setw(2) << summary << '\n';
-    if (!out) throw Error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
+  writeFileAtomically(dir_ / run_files::kSummary, [&](std::ostream& out) { out << std::setw(2) << summary << '\n'; });
 }
 
 std::string RunDirectory::status() const {

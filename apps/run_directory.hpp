@@ -65,8 +65,9 @@ class RunDirectory {
   /// summary.json, parsed.
   /// @throws ConfigError "cannot open '<path>'" or "<path>: not valid JSON (<reason>)"
   nlohmann::json readSummary() const;
-  /// Writes summary.json through a temporary file and a rename, so that it is never half-written.
-  /// @throws Error when it cannot be written
+  /// Writes summary.json as a checkpoint is written (writeFileAtomically: a temporary file,
+  /// fsync, rename, fsync of the directory): a failure leaves the previous summary.json intact.
+  /// @throws Error naming the file and the error when it cannot be written
   void writeSummary(const nlohmann::json& summary) const;
   /// The "status" of summary.json ("running", "completed", "failed", "interrupted"); "" when
   /// there is no readable summary.json.

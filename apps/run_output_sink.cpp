@@ -1,8 +1,5 @@
 #include "run_output_sink.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -67,7 +64,7 @@ OutputSink::OutputSink(const fs::path& dir, const RunConfig& config, const model
   open(tilts_, run_files::kTilts,
        "tilt_deg,duration_s,arrested,onset,t_aval_s,t_W_s,W_min_m,roughness_minima,n_surface,n_top,"
        "surface_rule,steps,rhs_evaluations,rejected_steps,wall_s");
-  log_.open(dir_ / "log.txt", append ? std::ios::app : std::ios::trunc);
+  log_.open(dir_ / "log.txt", append);
   if (config.output.snapshots) fs::create_directories(dir_ / "snapshots");
   started_ = std::chrono::steady_clock::now();
 }
@@ -95,7 +92,7 @@ void OutputSink::onTiltStart(double tiltDeg, const State&, const observe::Surfac
 
 void OutputSink::onDisplacements(double tiltDeg, double t, const std::string& tag,
                                  const std::vector<std::size_t>& grains, const std::vector<double>& s) {
-  std::ofstream& table = tag == "grid" ? displacements_ : displacementEvents_;
+  OutputFile& table = tag == "grid" ? displacements_ : displacementEvents_;
   for (std::size_t k = 0; k < grains.size(); ++k) {
     table << tiltDeg << ',' << t << ',';
     if (tag != "grid") table << tag << ',';
@@ -175,28 +172,35 @@ void OutputSink::onProgress(double tiltDeg, double t, double duration) {
 }
 
 void OutputSink::flushAll() {
-  for (std::ofstream* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_})
+  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_})
     f->flush();
 }
 
+void OutputSink::closeAfterFailure(const std::string& line) noexcept {
+  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_}) {
+    try {
+      f->flush();
+    } catch (...) {
+      f->abandon();
+    }
+  }
+  try {
+    log(line);
+  } catch (...) {
+    log_.abandon();
+  }
+}
+
 void OutputSink::onCheckpoint(const protocol::ProtocolState& ps, CheckpointReason reason) {
-  flushAll();
   protocol::Checkpoint c;
   c.version = runVersionString();
   c.config = checkpoint_.config;
   c.configHash = protocol::fnv1a64(c.config.data(), c.config.size());
   c.pileHash = checkpoint_.pileHash;
-  for (const std::string& name : run_files::checkpointedTables()) {
-    const fs::path path = dir_ / name;
-    // The rows before the checkpoint reach the disk before the checkpoint names them.
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0 || ::fsync(fd) != 0) {
-      if (fd >= 0) ::close(fd);
-      throw Error("cannot fsync " + path.string());
-    }
-    ::close(fd);
-    c.outputs.push_back({name, std::uint64_t(fs::file_size(path))});
-  }
+  // The rows before the checkpoint reach the disk before the checkpoint names them.
+  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_}) f->sync();
+  for (const std::string& name : run_files::checkpointedTables())
+    c.outputs.push_back({name, std::uint64_t(fs::file_size(dir_ / name))});
   c.protocol = ps;
   protocol::writeCheckpointFile(dir_ / run_files::kCheckpoint, c, dir_ / run_files::kPreviousCheckpoint);
   lastCheckpoint_ = describePosition(ps, config_.protocol);
@@ -205,9 +209,8 @@ void OutputSink::onCheckpoint(const protocol::ProtocolState& ps, CheckpointReaso
 
 bool OutputSink::stopRequested() { return checkpoint_.stopSignal != nullptr && *checkpoint_.stopSignal != 0; }
 
-void OutputSink::open(std::ofstream& f, const std::string& name, const std::string& header) {
-  f.open(dir_ / name, append_ ? std::ios::app : std::ios::trunc);
-  if (!f) throw Error("cannot write " + (dir_ / name).string());
+void OutputSink::open(OutputFile& f, const std::string& name, const std::string& header) {
+  f.open(dir_ / name, append_);
   f << std::setprecision(12);
   if (!append_)
     f << "# grainpile " << kVersion << " (" << kGitRevision << "), seed " << config_.seed << ", preset "

@@ -8,11 +8,11 @@
 #include <csignal>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "config.hpp"
+#include "grainpile/core/output_file.hpp"
 #include "grainpile/model/system.hpp"
 #include "grainpile/protocol/tilt_protocol.hpp"
 
@@ -42,9 +42,12 @@ class OutputSink final : public protocol::ProtocolSink {
   OutputSink(const std::filesystem::path& dir, const RunConfig& config, const model::System& system, bool progress,
              bool append, CheckpointContext checkpoint);
 
-  /// One line of log.txt, flushed.
+  /// One line of log.txt, flushed. @throws Error when it cannot be written
   void log(const std::string& line);
+  /// Writes out what the tables hold. @throws Error naming the table that cannot be written
   void flushAll();
+  /// After a failure: flushes what can be flushed, logs line if it can, never throws.
+  void closeAfterFailure(const std::string& line) noexcept;
   /// Where the last checkpoint of this session was written ("" before the first).
   const std::string& lastCheckpoint() const { return lastCheckpoint_; }
 
@@ -62,7 +65,7 @@ class OutputSink final : public protocol::ProtocolSink {
   bool stopRequested() override;
 
  private:
-  void open(std::ofstream& f, const std::string& name, const std::string& header);
+  void open(OutputFile& f, const std::string& name, const std::string& header);
   void writeSnapshot(const std::string& name, const State& s, double tiltDeg);
 
   std::filesystem::path dir_;
@@ -72,7 +75,7 @@ class OutputSink final : public protocol::ProtocolSink {
   bool append_;
   CheckpointContext checkpoint_;
   std::string lastCheckpoint_;
-  std::ofstream displacements_, displacementEvents_, dsd_, roughness_, energies_, tilts_, log_;
+  OutputFile displacements_, displacementEvents_, dsd_, roughness_, energies_, tilts_, log_;
   std::chrono::steady_clock::time_point started_, lastProgress_{};
   double simulated_ = 0, tiltWallStart_ = -1, tiltTStart_ = 0, lastT_ = 0;
 };

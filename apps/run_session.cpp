@@ -4,8 +4,11 @@
 #include <chrono>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
+#include <tuple>
 
+#include "grainpile/core/output_file.hpp"
 #include "grainpile/protocol/checkpoint.hpp"
 #include "grainpile/protocol/tilt_protocol.hpp"
 #include "grainpile/version.hpp"
@@ -39,7 +42,7 @@ void prepareOutputDirectory(const fs::path& dir, bool force) {
     }
   }
   fs::create_directories(dir);
-  std::ofstream(dir / kMarker) << "grainpile run directory\n";
+  writeFileAtomically(dir / kMarker, [](std::ostream& out) { out << "grainpile run directory\n"; });
 }
 
 nlohmann::json headerSummary(const RunConfig& config, const model::Pile& pile, const protocol::TiltProtocol& protocol) {
@@ -106,6 +109,19 @@ void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
   summary["wall_s"] = result.wallSeconds;
 }
 
+/// Records a failure in summary.json; when summary.json itself cannot be written, says so on
+/// stderr (the previous summary.json is kept).
+void writeFailedSummary(const fs::path& dir, nlohmann::json& summary, const std::string& error) {
+  summary["status"] = "failed";
+  summary["error"] = error;
+  try {
+    RunDirectory(dir).writeSummary(summary);
+  } catch (const Error& e) {
+    std::cerr << "grainpile: " << e.what() << " (" << (dir / run_files::kSummary).string()
+              << " is left as it was)" << std::endl;
+  }
+}
+
 std::string signalName(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "signal " + std::to_string(sig); }
 
 /// Runs (or continues, from != null) the protocol with the sink and writes summary.json.
@@ -153,17 +169,61 @@ nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunD
   } catch (const RunInterrupted&) {
     throw;
   } catch (const Error& e) {
-    sink.flushAll();
-    summary["status"] = "failed";
-    summary["error"] = e.what();
+    // Nothing here may throw in place of e: a file that cannot be written is reported, not fatal twice.
+    sink.closeAfterFailure(std::string("failed: ") + e.what() +
+                           (fs::exists(dir / kCheckpoint) ? "; the last checkpoint is kept in " + (dir / kCheckpoint).string() : ""));
     summary["last_checkpoint"] = lastCheckpoint();
     summary["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    RunDirectory(dir).writeSummary(summary);
-    sink.log(std::string("failed: ") + e.what() +
-             (fs::exists(dir / kCheckpoint) ? "; the last checkpoint is kept in " + (dir / kCheckpoint).string() : ""));
+    writeFailedSummary(dir, summary, e.what());
     if (progress) std::cerr << "\r\033[K";
     throw;
   }
+}
+
+/// A checkpoint file of a run directory that reads as valid.
+struct CheckpointChoice {
+  std::string name;  ///< kCheckpoint, kCheckpoint + ".tmp" or kPreviousCheckpoint
+  protocol::Checkpoint checkpoint;
+};
+
+/// How far a protocol state is into the run: later tilts, then later stages, then more chunks.
+std::tuple<std::uint64_t, int, std::uint64_t> progressKey(const protocol::ProtocolState& ps) {
+  return {ps.completedTilts, int(ps.stage), ps.chunks};
+}
+
+/**
+ * The newest valid checkpoint among checkpoint.bin, checkpoint.bin.tmp and
+ * checkpoint.prev.bin (valid: readCheckpointFile accepts it; newest: progressKey, ties going
+ * to that order). A crash between writeCheckpointFile's two renames leaves the newest one in
+ * checkpoint.bin.tmp and the one before it in checkpoint.prev.bin.
+ */
+std::optional<CheckpointChoice> newestValidCheckpoint(const fs::path& dir) {
+  std::optional<CheckpointChoice> best;
+  for (const std::string& name : {std::string(kCheckpoint), std::string(kCheckpoint) + ".tmp", std::string(kPreviousCheckpoint)}) {
+    if (!fs::is_regular_file(dir / name)) continue;
+    try {
+      protocol::Checkpoint c = protocol::readCheckpointFile(dir / name, runVersionString());
+      if (!best || progressKey(c.protocol) > progressKey(best->checkpoint.protocol)) best = CheckpointChoice{name, std::move(c)};
+    } catch (const Error&) {
+      // not valid: not a candidate
+    }
+  }
+  return best;
+}
+
+/// Puts the chosen checkpoint in place as checkpoint.bin, as writeCheckpointFile would have.
+void restoreCheckpoint(const fs::path& dir, const CheckpointChoice& choice) {
+  if (choice.name == kCheckpoint) return;
+  const fs::path target = dir / kCheckpoint;
+  if (choice.name == kPreviousCheckpoint) {
+    // Keep checkpoint.prev.bin; checkpoint.bin gets a copy (the encoding is deterministic).
+    protocol::writeCheckpointFile(target, choice.checkpoint);
+    return;
+  }
+  // The interrupted rename sequence, finished: checkpoint.bin (older) -> prev, tmp -> checkpoint.bin.
+  if (fs::exists(target)) fs::rename(target, dir / kPreviousCheckpoint);
+  fs::rename(dir / choice.name, target);
+  fsyncDirectory(dir);
 }
 
 }  // namespace
@@ -180,12 +240,19 @@ nlohmann::json runToDirectory(const RunConfig& config, const fs::path& dir, cons
   protocol::TiltProtocol protocol(config.model, pile, config.protocol, config.observe, config.integrator);
 
   prepareOutputDirectory(dir, opt.force);
-  OutputSink sink(dir, config, protocol.system(), opt.progress, false,
-                  {config.resolved.dump(), protocol::pileHash(pile), opt.stopSignal});
-  writeStateCsv(dir / run_files::kInitialState, pile.initial, protocol.system());
   nlohmann::json summary = headerSummary(config, pile, protocol);
-  RunDirectory(dir).writeSummary(summary);
-  return driveRun(config, dir, opt, protocol, sink, std::move(summary), nullptr);
+  std::optional<OutputSink> sink;
+  try {
+    sink.emplace(dir, config, protocol.system(), opt.progress, false,
+                 CheckpointContext{config.resolved.dump(), protocol::pileHash(pile), opt.stopSignal});
+    writeStateCsv(dir / run_files::kInitialState, pile.initial, protocol.system());
+    RunDirectory(dir).writeSummary(summary);
+  } catch (const Error& e) {
+    if (sink) sink->closeAfterFailure(std::string("failed: ") + e.what());
+    writeFailedSummary(dir, summary, e.what());
+    throw;
+  }
+  return driveRun(config, dir, opt, protocol, *sink, std::move(summary), nullptr);
 }
 
 nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& opt) {
@@ -206,7 +273,9 @@ nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& o
     return summary;
   }
   const fs::path checkpointPath = dir / kCheckpoint;
-  if (!fs::exists(checkpointPath)) {
+  const std::optional<CheckpointChoice> choice =
+      fs::exists(checkpointPath) ? std::nullopt : newestValidCheckpoint(dir);
+  if (!fs::exists(checkpointPath) && !choice) {
     const RunConfig config = configFromResolved(summary["config"]);
     std::cerr << "grainpile: " << dir.string() << " has no checkpoint yet: starting the run over" << std::endl;
     RunDirectoryOptions fresh = opt;
@@ -214,8 +283,19 @@ nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& o
     return runToDirectory(config, dir, fresh);
   }
   protocol::Checkpoint checkpoint;
-  try {
+  std::string chosenFrom;  // the file the checkpoint came from, when not checkpoint.bin
+  if (choice) {
+    checkpoint = choice->checkpoint;
+    chosenFrom = choice->name;
+    restoreCheckpoint(dir, *choice);
+  } else try {
     checkpoint = protocol::readCheckpointFile(checkpointPath, runVersionString());
+    // A crash after checkpoint.bin.tmp was written but before it was renamed leaves a newer one.
+    if (const auto newer = newestValidCheckpoint(dir); newer && newer->name != kCheckpoint) {
+      checkpoint = newer->checkpoint;
+      chosenFrom = newer->name;
+      restoreCheckpoint(dir, *newer);
+    }
   } catch (const ConfigError& e) {
     std::string hint;
     if (fs::exists(dir / kPreviousCheckpoint)) {
@@ -264,7 +344,11 @@ nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& o
                   {checkpoint.config, checkpoint.pileHash, opt.stopSignal});
   const std::string position = describePosition(checkpoint.protocol, config.protocol);
   sink.log("resumed from the checkpoint at " + position);
-  std::cerr << "grainpile: resuming " << dir.string() << " from its checkpoint (" << position << ")" << std::endl;
+  if (chosenFrom.empty())
+    std::cerr << "grainpile: resuming " << dir.string() << " from its checkpoint (" << position << ")" << std::endl;
+  else
+    std::cerr << "grainpile: resuming " << dir.string() << " from " << chosenFrom << ", the newest valid checkpoint ("
+              << position << "), now " << kCheckpoint << std::endl;
   nlohmann::json header = headerSummary(config, pile, protocol);
   header["status"] = "running";
   RunDirectory(dir).writeSummary(header);

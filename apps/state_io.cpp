@@ -8,6 +8,7 @@
 
 #include "csv_table.hpp"
 #include "grainpile/core/error.hpp"
+#include "grainpile/core/output_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -17,20 +18,16 @@ namespace {
 
 template <class Fn>
 void writeAtomically(const fs::path& path, Fn&& body) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
+  writeFileAtomically(path, [&](std::ostream& out) {
     out << std::setprecision(17);
     body(out);
-    if (!out) throw Error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
+  });
 }
 
 }  // namespace
 
 void writeStateCsv(const fs::path& path, const State& s, const model::System& system) {
-  writeAtomically(path, [&](std::ofstream& out) {
+  writeAtomically(path, [&](std::ostream& out) {
     out << "# grainpile state box_width_m=" << system.boxWidth() << " time_s=" << s.time << "\n";
     out << "x_m,y_m,vx_m_s,vy_m_s,radius_m,mass_kg\n";
     for (std::size_t i = 0; i < s.grainCount; ++i) {
@@ -153,7 +150,7 @@ model::Pile readStateCsv(const fs::path& path, const GrainParams& grain, double 
 }
 
 void writeExtendedXyz(const fs::path& path, const State& s, const model::System& system, double tiltDeg) {
-  writeAtomically(path, [&](std::ofstream& out) {
+  writeAtomically(path, [&](std::ostream& out) {
     const double height = 1.0;
     out << s.grainCount << "\n";
     out << "Lattice=\"" << system.boxWidth() << " 0 0 0 " << height << " 0 0 0 1\" pbc=\"F F F\" "

@@ -14,7 +14,8 @@ namespace grainpile::app {
 /**
  * CSV state: a first line "# grainpile state box_width_m=<L> time_s=<t>", a header
  * "x_m,y_m,vx_m_s,vy_m_s,radius_m,mass_kg", one row per grain. Written through a temporary
- * file and renamed, so it is never half-written.
+ * file and renamed (writeFileAtomically), so it is never half-written.
+ * @throws Error naming the file when it cannot be written
  */
 void writeStateCsv(const std::filesystem::path& path, const State& state, const model::System& system);
 

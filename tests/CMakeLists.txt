@@ -38,6 +38,10 @@ if(TARGET grainpile_app)
   endforeach()
   add_test(NAME cli_interrupt
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interrupt_cli.sh $<TARGET_FILE:grainpile_app>)
+  foreach(part tables files summary torn)
+    add_test(NAME cli_write_failures_${part}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_write_failures_cli.sh $<TARGET_FILE:grainpile_app> ${part})
+  endforeach()
   foreach(part config state blowup)
     add_test(NAME cli_bad_input_${part}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_bad_input_cli.sh $<TARGET_FILE:grainpile_app> ${part})

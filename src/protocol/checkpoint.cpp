@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "grainpile/core/error.hpp"
+#include "grainpile/core/output_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -214,14 +215,6 @@ std::string hex(std::uint64_t v, int digits) {
   throw Error("checkpoint: cannot " + what + " " + path.string() + ": " + std::strerror(errno));
 }
 
-void fsyncDirectory(const fs::path& dir) {
-  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd < 0) fileError("open the directory", dir);
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) fileError("fsync the directory", dir);
-}
-
 }  // namespace
 
 std::uint32_t crc32(const void* data, std::size_t size) {
@@ -391,15 +384,11 @@ void writeCheckpointFile(const fs::path& path, const Checkpoint& checkpoint, con
   const fs::path tmp = path.string() + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) fileError("create", tmp);
-  std::size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      ::close(fd);
-      fileError("write", tmp);
-    }
-    written += std::size_t(n);
+  try {
+    writeAllChecked(fd, bytes.data(), bytes.size(), tmp);
+  } catch (const Error& e) {
+    ::close(fd);
+    throw Error(std::string("checkpoint: ") + e.what());
   }
   if (::fsync(fd) != 0) {
     ::close(fd);

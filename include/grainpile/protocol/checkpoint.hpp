@@ -80,8 +80,9 @@ Checkpoint decodeCheckpoint(std::string_view bytes, const std::string& expectedV
 /**
  * Writes path atomically: the bytes go to path + ".tmp", which is fsync'ed; an existing
  * path is renamed to previous (when previous is not empty); the temporary file is renamed to
- * path; the directory is fsync'ed. A crash at any point leaves path (or, between the two
- * renames, previous) a complete checkpoint.
+ * path; the directory is fsync'ed (writes checked through core/output_file.hpp). A crash at
+ * any point leaves path complete, or, between the two renames, previous and path + ".tmp"
+ * (`run --resume` takes the newest valid one of the three).
  * @throws Error if a file operation fails
  */
 void writeCheckpointFile(const std::filesystem::path& path, const Checkpoint& checkpoint,
