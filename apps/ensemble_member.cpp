@@ -2,6 +2,8 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
+#include <unistd.h>
 #include <spawn.h>
 #include <sys/wait.h>
 
@@ -173,7 +175,7 @@ void MemberProcesses::launch(std::size_t index) {
   if (settings_.configFile) args.push_back(*settings_.configFile);
   args.insert(args.end(), {"--preset", settings_.preset});
   for (const std::string& s : m.sets) args.insert(args.end(), {"--set", s});
-  args.insert(args.end(), {"--out", dir.string()});
+  args.insert(args.end(), {"--out", dir.string(), "--parent-pid", std::to_string(getpid())});
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -283,6 +285,7 @@ struct MemberOptions {
   std::string preset = "quick";
   std::vector<std::string> sets;
   std::string out;
+  long parentPid = 0;  ///< the ensemble process that started this member; 0: none
 };
 
 }  // namespace
@@ -295,10 +298,21 @@ void addEnsembleMemberCommand(CLI::App& app) {
   cmd->add_option("--preset", opt->preset, "built-in preset");
   cmd->add_option("--set", opt->sets, "override one key")->allow_extra_args(false);
   cmd->add_option("--out", opt->out, "member directory")->required();
+  cmd->add_option("--parent-pid", opt->parentPid, "die with this parent process");
   cmd->callback([opt]() {
+    if (opt->parentPid > 0) {
+      // The member dies with the ensemble that started it; if that one is already gone (it
+      // died before the prctl), the member is not started.
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (long(getppid()) != opt->parentPid)
+        throw Error("the ensemble process " + std::to_string(opt->parentPid) + " that started this member is gone");
+    }
     const RunConfig config = loadConfig(opt->preset, opt->configFile, opt->sets);
     RunDirectoryOptions options;
     options.progress = false;
+    // The ensemble replaces an attempt it does not count as completed; the member's lock
+    // (RunLock) refuses a directory that another process still writes.
+    options.force = true;
     const json summary = runToDirectory(config, fs::path(opt->out), options);
     std::cout << summary["result_line"].get<std::string>() << std::endl;
     setExitCode(0);

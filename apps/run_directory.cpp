@@ -1,6 +1,12 @@
 #include "run_directory.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -96,6 +102,58 @@ DisplacementRows RunDirectory::readDisplacements() const {
 
 DisplacementRows RunDirectory::readDisplacementEvents() const {
   return readDisplacementTable(run_files::kDisplacementEvents, true);
+}
+
+RunLock::RunLock(const fs::path& dir) {
+  const fs::path path = dir / run_files::kLock;
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw Error("cannot open " + path.string() + ": " + std::strerror(errno));
+  int rc;
+  while ((rc = ::flock(fd_, LOCK_EX | LOCK_NB)) < 0 && errno == EINTR) {
+  }
+  if (rc < 0) {
+    const int err = errno;
+    std::string holder;
+    char buffer[32] = {};
+    const ssize_t n = ::pread(fd_, buffer, sizeof buffer - 1, 0);
+    for (ssize_t i = 0; i < n && buffer[i] >= '0' && buffer[i] <= '9'; ++i) holder += buffer[i];
+    ::close(fd_);
+    fd_ = -1;
+    if (err != EWOULDBLOCK) throw Error("cannot lock " + path.string() + ": " + std::strerror(err));
+    // The holder writes its PID right after taking the lock; it may not have yet.
+    throw ConfigError(dir.string() + " is in use by grainpile process " + (holder.empty() ? "(PID not yet written)" : holder) +
+                      " (" + run_files::kLock + ")");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != ssize_t(pid.size())) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    throw Error("cannot write " + path.string() + ": " + std::strerror(err));
+  }
+}
+
+std::optional<std::string> RunLock::holder(const fs::path& dir) {
+  const fs::path path = dir / run_files::kLock;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return std::nullopt;
+  int rc;
+  while ((rc = ::flock(fd, LOCK_SH | LOCK_NB)) < 0 && errno == EINTR) {
+  }
+  std::optional<std::string> pid;
+  if (rc < 0 && errno == EWOULDBLOCK) {
+    char buffer[32] = {};
+    const ssize_t n = ::pread(fd, buffer, sizeof buffer - 1, 0);
+    std::string digits;
+    for (ssize_t i = 0; i < n && buffer[i] >= '0' && buffer[i] <= '9'; ++i) digits += buffer[i];
+    pid = digits.empty() ? "?" : digits;
+  }
+  ::close(fd);
+  return pid;
+}
+
+RunLock::~RunLock() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 RunBinWidth defaultBinWidth() {

@@ -9,9 +9,10 @@
  * Files: a marker (.grainpile-run), summary.json, the tables (displacements.csv
  * tilt_deg,time_s,grain,s_m; displacement_events.csv tilt_deg,time_s,tag,grain,s_m; dsd.csv;
  * roughness.csv; energies.csv; tilts.csv), state_initial.csv, checkpoint.bin and
- * checkpoint.prev.bin.
+ * checkpoint.prev.bin; run.lock while (and after) a process writes the directory (RunLock).
  */
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -34,6 +35,8 @@ inline constexpr const char* kDsd = "dsd.csv";
 inline constexpr const char* kRoughness = "roughness.csv";
 inline constexpr const char* kEnergies = "energies.csv";
 inline constexpr const char* kTilts = "tilts.csv";
+/// The advisory lock of the writer (RunLock); not an output.
+inline constexpr const char* kLock = "run.lock";
 /// The tables a checkpoint records the size of, and that a resumed run appends to.
 const std::vector<std::string>& checkpointedTables();
 }  // namespace run_files
@@ -83,6 +86,28 @@ class RunDirectory {
   DisplacementRows readDisplacementTable(std::string_view name, bool tagged) const;
 
   std::filesystem::path dir_;
+};
+
+/**
+ * The advisory lock of a run directory: an exclusive flock on DIR/run.lock, which records the
+ * holder's PID. Held by `grainpile run`, `run --resume` and an ensemble member for the whole
+ * run; released when the object goes (or the process dies). The file stays behind.
+ */
+class RunLock {
+ public:
+  /// Takes the lock of the existing directory dir.
+  /// @throws ConfigError "DIR is in use by grainpile process PID (run.lock)" when another
+  ///         process holds it; Error when run.lock cannot be created
+  explicit RunLock(const std::filesystem::path& dir);
+  /// The PID (as written in run.lock) of the process that holds the lock of dir, or "?" when
+  /// it has not written it yet; nullopt when nobody holds it. Creates nothing.
+  static std::optional<std::string> holder(const std::filesystem::path& dir);
+  ~RunLock();
+  RunLock(const RunLock&) = delete;
+  RunLock& operator=(const RunLock&) = delete;
+
+ private:
+  int fd_ = -1;
 };
 
 /**

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "grainpile/protocol/checkpoint.hpp"
@@ -27,19 +28,53 @@ nlohmann::json statsJson(const integrate::IntegratorStats& s) {
   return {{"steps", s.steps}, {"rhs_evaluations", s.rhsEvaluations}, {"rejected_steps", s.rejectedSteps}};
 }
 
-void prepareOutputDirectory(const fs::path& dir, bool force) {
-  if (fs::exists(dir)) {
-    if (!fs::is_directory(dir)) throw ConfigError("--out " + dir.string() + " exists and is not a directory");
-    const bool empty = fs::is_empty(dir);
-    if (!empty && !force && !fs::exists(dir / kMarker))
-      throw ConfigError("--out " + dir.string() +
-                        " exists, is not empty and is not a grainpile run directory (use --force to overwrite)");
-    if (!empty) {
-      for (const auto& entry : fs::directory_iterator(dir)) fs::remove_all(entry.path());
-    }
+/// Whether dir holds anything besides run.lock.
+bool holdsFiles(const fs::path& dir) {
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().filename() != run_files::kLock) return true;
+  return false;
+}
+
+/// Refuses (ConfigError) to replace the existing, non-empty directory dir: it is in use by
+/// another process (checkHolder), resumable, a run directory, or something else.
+void refuseExisting(const fs::path& dir, bool checkHolder) {
+  if (!holdsFiles(dir)) return;
+  const std::string out = "--out " + dir.string();
+  if (checkHolder) {
+    if (const auto pid = RunLock::holder(dir))
+      throw ConfigError(dir.string() + " is in use by grainpile process " + *pid + " (" + run_files::kLock + ")");
   }
-  fs::create_directories(dir);
+  if (!fs::exists(dir / kMarker))
+    throw ConfigError(out + " exists, is not empty and is not a grainpile run directory (use --force to overwrite)");
+  const std::string status = RunDirectory(dir).status();
+  if (status != "completed" && fs::exists(dir / kCheckpoint))
+    throw ConfigError(out + " holds a run that can be resumed (status \"" + status +
+                      "\"): continue it with `grainpile run --resume " + dir.string() +
+                      "`, or use --force to replace it");
+  throw ConfigError(out + " already holds a grainpile run" +
+                    (status.empty() ? std::string() : " (status \"" + status + "\")") +
+                    ": use --force to replace it, or another --out");
+}
+
+/// Makes dir an empty run directory (its marker only) and locks it. Without force an existing
+/// non-empty directory is refused before anything is touched. lockHeld: the caller holds the
+/// lock and replaces the run it found (a resume that starts over); returns null then.
+std::unique_ptr<RunLock> prepareOutputDirectory(const fs::path& dir, bool force, bool lockHeld) {
+  std::unique_ptr<RunLock> lock;
+  if (!lockHeld) {
+    if (fs::exists(dir)) {
+      if (!fs::is_directory(dir)) throw ConfigError("--out " + dir.string() + " exists and is not a directory");
+      if (!force) refuseExisting(dir, true);
+    }
+    fs::create_directories(dir);
+    lock = std::make_unique<RunLock>(dir);
+    // Another run may have filled the directory between the check and the lock.
+    if (!force) refuseExisting(dir, false);
+  }
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().filename() != run_files::kLock) fs::remove_all(entry.path());
   std::ofstream(dir / kMarker) << "grainpile run directory\n";
+  return lock;
 }
 
 nlohmann::json headerSummary(const RunConfig& config, const model::Pile& pile, const protocol::TiltProtocol& protocol) {
@@ -174,12 +209,15 @@ model::Pile buildRunPile(const RunConfig& config, const std::optional<fs::path>&
                       config.pile.maxInitialOverlap);
 }
 
-nlohmann::json runToDirectory(const RunConfig& config, const fs::path& dir, const RunDirectoryOptions& opt) {
+namespace {
+
+/// A new run into dir; lockHeld as prepareOutputDirectory.
+nlohmann::json runNew(const RunConfig& config, const fs::path& dir, const RunDirectoryOptions& opt, bool lockHeld) {
   // Everything that can be wrong with the input is found before the directory is touched.
   const model::Pile pile = buildRunPile(config);
   protocol::TiltProtocol protocol(config.model, pile, config.protocol, config.observe, config.integrator);
 
-  prepareOutputDirectory(dir, opt.force);
+  const std::unique_ptr<RunLock> lock = prepareOutputDirectory(dir, opt.force, lockHeld);
   OutputSink sink(dir, config, protocol.system(), opt.progress, false,
                   {config.resolved.dump(), protocol::pileHash(pile), opt.stopSignal});
   writeStateCsv(dir / run_files::kInitialState, pile.initial, protocol.system());
@@ -188,11 +226,19 @@ nlohmann::json runToDirectory(const RunConfig& config, const fs::path& dir, cons
   return driveRun(config, dir, opt, protocol, sink, std::move(summary), nullptr);
 }
 
+}  // namespace
+
+nlohmann::json runToDirectory(const RunConfig& config, const fs::path& dir, const RunDirectoryOptions& opt) {
+  return runNew(config, dir, opt, false);
+}
+
 nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& opt) {
   const std::string where = "--resume " + dir.string();
   if (!fs::is_directory(dir)) throw ConfigError(where + ": no such directory");
   if (!fs::exists(dir / kMarker) || !fs::exists(dir / run_files::kSummary))
     throw ConfigError(where + ": not a grainpile run directory (no " + kMarker + " or summary.json)");
+  // Held until the resumed run ends: a second writer is refused.
+  const RunLock lock(dir);
   nlohmann::json summary;
   try {
     summary = RunDirectory(dir).readSummary();
@@ -209,9 +255,7 @@ nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& o
   if (!fs::exists(checkpointPath)) {
     const RunConfig config = configFromResolved(summary["config"]);
     std::cerr << "grainpile: " << dir.string() << " has no checkpoint yet: starting the run over" << std::endl;
-    RunDirectoryOptions fresh = opt;
-    fresh.force = false;
-    return runToDirectory(config, dir, fresh);
+    return runNew(config, dir, opt, true);
   }
   protocol::Checkpoint checkpoint;
   try {

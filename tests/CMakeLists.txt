@@ -36,6 +36,8 @@ if(TARGET grainpile_app)
     add_test(NAME cli_resume_${method}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_resume_cli.sh $<TARGET_FILE:grainpile_app> ${method})
   endforeach()
+  add_test(NAME cli_lock
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_lock_cli.sh $<TARGET_FILE:grainpile_app>)
   add_test(NAME cli_interrupt
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interrupt_cli.sh $<TARGET_FILE:grainpile_app>)
   foreach(part config state blowup)
@@ -55,6 +57,8 @@ if(TARGET grainpile_app)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ensemble_cli.sh $<TARGET_FILE:grainpile_app>
       ${GRAINPILE_TEST_MPIEXEC})
   set_tests_properties(cli_ensemble PROPERTIES TIMEOUT 600)
+  add_test(NAME cli_ensemble_kill
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ensemble_kill_cli.sh $<TARGET_FILE:grainpile_app>)
 endif()
 
 # Install into a temporary prefix, move it, run and plot with the installed command away from

@@ -3,6 +3,7 @@
 
 Every output file must exist in both and be byte-identical, except:
   - log.txt (wall times, resume notes) and checkpoint*.bin (written at different moments);
+  - run.lock (the writer's lock, with its PID);
   - tilts.csv: compared without its wall_s column;
   - summary.json: compared as JSON without any "wall_s" field.
   - with --except-config SECTION.KEY (repeatable): that configuration key in summary.json;
@@ -33,7 +34,7 @@ def files(root):
     for d, _, names in os.walk(root):
         for n in names:
             rel = os.path.relpath(os.path.join(d, n), root)
-            if rel not in SKIP:
+            if rel not in SKIP and not os.path.basename(rel).startswith('run.lock'):
                 out.add(rel)
     return out
 

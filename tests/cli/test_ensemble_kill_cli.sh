@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# A killed ensemble: kill -9 the `grainpile ensemble` parent while its members run. No member
+# may survive it (they die with their parent), and running the same command again gives the
+# aggregates of an uninterrupted ensemble. The members are held with SIGSTOP before the parent
+# is killed, so that none can finish on its own in the meantime (a stopped process still dies
+# of SIGKILL): no timing races.
+# Usage: test_ensemble_kill_cli.sh /path/to/grainpile
+set -euo pipefail
+
+bin=${1:?usage: test_ensemble_kill_cli.sh /path/to/grainpile}
+work=$(mktemp -d)
+members=()
+cleanup() {
+  for p in "${members[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+ok() { echo "ok: $*"; }
+
+# Members of a few seconds each, checkpointing often.
+ensemble=(ensemble --seeds 2 --jobs 2 --preset quick --set protocol.tilt_start=24 --set protocol.settle_time=0.1
+  --set checkpoint.interval=0.01 --quiet)
+
+# same_results A B: the two ensemble.json agree on everything but how they ran.
+same_results() {
+  python3 - "$1" "$2" <<'PY'
+import json, sys
+def results(path):
+    d = json.load(open(path))
+    d.pop('run')
+    for m in d['members']:
+        m.pop('execution')
+    return d
+a, b = results(sys.argv[1]), results(sys.argv[2])
+if a != b:
+    for key in a:
+        if a[key] != b.get(key):
+            print('differs in', key, file=sys.stderr)
+    sys.exit(1)
+PY
+}
+# alive PID: the process exists and is not a zombie.
+alive() {
+  local state
+  state=$(awk '{print $3}' "/proc/$1/stat" 2>/dev/null) || return 1
+  [[ -n $state && $state != Z ]]
+}
+
+"$bin" "${ensemble[@]}" --out "$work/ref" > /dev/null
+
+"$bin" "${ensemble[@]}" --out "$work/k" > /dev/null 2>&1 &
+parent=$!
+# Until both members have written a checkpoint (at most 30 s).
+started=0
+for ((i = 0; i < 600; i++)); do
+  if (($(find "$work/k" -name checkpoint.bin 2>/dev/null | wc -l) >= 2)); then
+    started=1
+    break
+  fi
+  kill -0 "$parent" 2>/dev/null || break
+  sleep 0.05
+done
+if ((started == 1)); then
+  mapfile -t members < <(pgrep -f -- "ensemble-member .*--out $work/k/" || true)
+  ((${#members[@]} == 2)) || fail "expected 2 running members, found ${#members[@]}"
+  for p in "${members[@]}"; do kill -STOP "$p"; done
+  kill -KILL "$parent"
+  wait "$parent" 2>/dev/null || true
+  survivors=()
+  for ((i = 0; i < 100; i++)); do
+    survivors=()
+    for p in "${members[@]}"; do alive "$p" && survivors+=("$p"); done
+    ((${#survivors[@]} == 0)) && break
+    sleep 0.05
+  done
+  if ((${#survivors[@]} == 0)); then
+    ok "no member survives a kill -9 of the ensemble"
+  else
+    fail "members ${survivors[*]} survived the ensemble's kill -9"
+    for p in "${members[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
+    sleep 0.2
+  fi
+
+  code=0
+  "$bin" "${ensemble[@]}" --out "$work/k" > "$work/rerun.txt" 2>&1 || code=$?
+  [[ $code -eq 0 ]] || fail "rerun after the kill: exit $code ($(cat "$work/rerun.txt"))"
+  if same_results "$work/ref/ensemble.json" "$work/k/ensemble.json"; then
+    ok "the rerun after the kill gives the aggregates of an uninterrupted ensemble"
+  else
+    fail "the rerun after the kill differs from an uninterrupted ensemble"
+  fi
+else
+  kill -KILL "$parent" 2>/dev/null || true
+  fail "the members never wrote a checkpoint"
+fi
+
+if ((failures > 0)); then
+  echo "$failures failure(s)" >&2
+  exit 1
+fi
+echo "all ensemble kill checks passed"
