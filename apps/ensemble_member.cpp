@@ -20,7 +20,9 @@
 #include "config.hpp"
 #include "exit_code.hpp"
 #include "grainpile/core/error.hpp"
+#include "grainpile/protocol/checkpoint.hpp"
 #include "run_directory.hpp"
+#include "run_output_sink.hpp"
 #include "run_session.hpp"
 
 extern char** environ;
@@ -103,6 +105,26 @@ MemberRecord recordFromJson(const json& j) {
 
 std::string memberStatus(const fs::path& dir) { return RunDirectory(dir).status(); }
 
+void requireCompleteTables(const fs::path& dir) {
+  const RunDirectory run(dir);
+  std::vector<protocol::OutputFileSize> recorded;
+  if (fs::exists(run.file(run_files::kCheckpoint))) {
+    try {
+      recorded = protocol::readCheckpointFile(run.file(run_files::kCheckpoint), runVersionString()).outputs;
+    } catch (const std::exception&) {
+      // An unreadable checkpoint records nothing: the tables need only exist.
+    }
+  }
+  for (const std::string& name : run_files::checkpointedTables()) {
+    const fs::path path = run.file(name);
+    if (!fs::is_regular_file(path)) throw Error(path.string() + " is missing");
+    for (const auto& f : recorded)
+      if (f.name == name && fs::file_size(path) < f.bytes)
+        throw Error(path.string() + " holds " + std::to_string(fs::file_size(path)) +
+                    " bytes, fewer than the " + std::to_string(f.bytes) + " its last checkpoint recorded");
+  }
+}
+
 MemberRecord readMemberRecord(const fs::path& dir, std::size_t index) {
   const RunDirectory run(dir);
   const json summary = run.readSummary();
@@ -116,6 +138,7 @@ MemberRecord readMemberRecord(const fs::path& dir, std::size_t index) {
   }
   if (r.status != "completed")
     throw Error(run.file(run_files::kSummary).string() + ": status is \"" + r.status + "\", not completed or failed");
+  requireCompleteTables(dir);
   r.thetaAvalDeg = optionalNumber(summary, "theta_aval_deg");
   r.tAval = optionalNumber(summary, "t_aval_s");
   r.tW = optionalNumber(summary, "t_W_at_aval_s");

@@ -3,7 +3,8 @@
 # may survive it (they die with their parent), and running the same command again gives the
 # aggregates of an uninterrupted ensemble. The members are held with SIGSTOP before the parent
 # is killed, so that none can finish on its own in the meantime (a stopped process still dies
-# of SIGKILL): no timing races.
+# of SIGKILL): no timing races. A completed member whose table is shorter than its last
+# checkpoint recorded is run again.
 # Usage: test_ensemble_kill_cli.sh /path/to/grainpile
 set -euo pipefail
 
@@ -94,6 +95,22 @@ if ((started == 1)); then
 else
   kill -KILL "$parent" 2>/dev/null || true
   fail "the members never wrote a checkpoint"
+fi
+
+# A member that says "completed" but whose table is cut short (here: to its header) is not
+# taken as completed: the rerun runs it again, to the uninterrupted aggregates.
+cp -r "$work/ref" "$work/cut"
+table=$(find "$work/cut" -name displacements.csv | sort | head -n 1)
+grep '^#' "$table" > "$work/header.csv" || true
+head -n "$(($(wc -l < "$work/header.csv") + 1))" "$table" > "$work/cut.csv"
+cp "$work/cut.csv" "$table"
+code=0
+"$bin" "${ensemble[@]}" --out "$work/cut" > "$work/cut.txt" 2>&1 || code=$?
+[[ $code -eq 0 ]] || fail "rerun with a cut table: exit $code ($(cat "$work/cut.txt"))"
+if same_results "$work/ref/ensemble.json" "$work/cut/ensemble.json"; then
+  ok "a completed member with a table shorter than its checkpoint recorded is run again"
+else
+  fail "a completed member with a cut table was taken as completed"
 fi
 
 if ((failures > 0)); then
