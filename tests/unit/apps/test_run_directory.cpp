@@ -37,6 +37,9 @@ void writeCompletedRun(const TempDirectory& dir) {
             "tilt_deg,time_s,tag,grain,s_m\n"
             "18,0.0375,onset,3,1e-4\n"
             "18,0.05,end,3,2e-4\n18,0.05,end,4,3e-4\n");
+  // The other tables of a completed run (a member is complete only with all of them).
+  for (const char* name : {run_files::kDsd, run_files::kRoughness, run_files::kEnergies, run_files::kTilts})
+    dir.write(name, "# grainpile 0.1.0 (abc), seed 1, preset quick; configuration in summary.json\n");
 }
 
 }  // namespace
@@ -122,6 +125,9 @@ TEST_CASE("An ensemble member's record takes tau's samples below and after onset
   CHECK(r.timeAfter == 0.05);
   CHECK(r.sAfter == std::vector<double>{2e-4, 3e-4});
   CHECK(grainpile::app::memberStatus(dir.path()) == "completed");
+  // A completed member without one of its tables is not complete.
+  std::filesystem::remove(dir.path() / run_files::kEnergies);
+  CHECK_THROWS_WITH(grainpile::app::readMemberRecord(dir.path(), 7), Contains("energies.csv is missing"));
 }
 
 TEST_CASE("A failed member is read from its summary alone, and a running one is refused", "[apps]") {
