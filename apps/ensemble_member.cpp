@@ -2,6 +2,8 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
+#include <unistd.h>
 #include <spawn.h>
 #include <sys/wait.h>
 
@@ -18,7 +20,9 @@
 #include "config.hpp"
 #include "exit_code.hpp"
 #include "grainpile/core/error.hpp"
+#include "grainpile/protocol/checkpoint.hpp"
 #include "run_directory.hpp"
+#include "run_output_sink.hpp"
 #include "run_session.hpp"
 
 extern char** environ;
@@ -101,6 +105,26 @@ MemberRecord recordFromJson(const json& j) {
 
 std::string memberStatus(const fs::path& dir) { return RunDirectory(dir).status(); }
 
+void requireCompleteTables(const fs::path& dir) {
+  const RunDirectory run(dir);
+  std::vector<protocol::OutputFileSize> recorded;
+  if (fs::exists(run.file(run_files::kCheckpoint))) {
+    try {
+      recorded = protocol::readCheckpointFile(run.file(run_files::kCheckpoint), runVersionString()).outputs;
+    } catch (const std::exception&) {
+      // An unreadable checkpoint records nothing: the tables need only exist.
+    }
+  }
+  for (const std::string& name : run_files::checkpointedTables()) {
+    const fs::path path = run.file(name);
+    if (!fs::is_regular_file(path)) throw Error(path.string() + " is missing");
+    for (const auto& f : recorded)
+      if (f.name == name && fs::file_size(path) < f.bytes)
+        throw Error(path.string() + " holds " + std::to_string(fs::file_size(path)) +
+                    " bytes, fewer than the " + std::to_string(f.bytes) + " its last checkpoint recorded");
+  }
+}
+
 MemberRecord readMemberRecord(const fs::path& dir, std::size_t index) {
   const RunDirectory run(dir);
   const json summary = run.readSummary();
@@ -114,6 +138,7 @@ MemberRecord readMemberRecord(const fs::path& dir, std::size_t index) {
   }
   if (r.status != "completed")
     throw Error(run.file(run_files::kSummary).string() + ": status is \"" + r.status + "\", not completed or failed");
+  requireCompleteTables(dir);
   r.thetaAvalDeg = optionalNumber(summary, "theta_aval_deg");
   r.tAval = optionalNumber(summary, "t_aval_s");
   r.tW = optionalNumber(summary, "t_W_at_aval_s");
@@ -173,7 +198,7 @@ void MemberProcesses::launch(std::size_t index) {
   if (settings_.configFile) args.push_back(*settings_.configFile);
   args.insert(args.end(), {"--preset", settings_.preset});
   for (const std::string& s : m.sets) args.insert(args.end(), {"--set", s});
-  args.insert(args.end(), {"--out", dir.string()});
+  args.insert(args.end(), {"--out", dir.string(), "--parent-pid", std::to_string(getpid())});
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -283,6 +308,7 @@ struct MemberOptions {
   std::string preset = "quick";
   std::vector<std::string> sets;
   std::string out;
+  long parentPid = 0;  ///< the ensemble process that started this member; 0: none
 };
 
 }  // namespace
@@ -295,10 +321,21 @@ void addEnsembleMemberCommand(CLI::App& app) {
   cmd->add_option("--preset", opt->preset, "built-in preset");
   cmd->add_option("--set", opt->sets, "override one key")->allow_extra_args(false);
   cmd->add_option("--out", opt->out, "member directory")->required();
+  cmd->add_option("--parent-pid", opt->parentPid, "die with this parent process");
   cmd->callback([opt]() {
+    if (opt->parentPid > 0) {
+      // The member dies with the ensemble that started it; if that one is already gone (it
+      // died before the prctl), the member is not started.
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (long(getppid()) != opt->parentPid)
+        throw Error("the ensemble process " + std::to_string(opt->parentPid) + " that started this member is gone");
+    }
     const RunConfig config = loadConfig(opt->preset, opt->configFile, opt->sets);
     RunDirectoryOptions options;
     options.progress = false;
+    // The ensemble replaces an attempt it does not count as completed; the member's lock
+    // (RunLock) refuses a directory that another process still writes.
+    options.force = true;
     const json summary = runToDirectory(config, fs::path(opt->out), options);
     std::cout << summary["result_line"].get<std::string>() << std::endl;
     setExitCode(0);
