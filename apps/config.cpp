@@ -132,6 +132,24 @@ void noteRenamed(const std::vector<RenamedKey>& renamed, const std::string& what
                 << "; read as " << r.newKey << std::endl;
 }
 
+/// The text of a value in its TOML source ("" when it has none, e.g. read from JSON).
+std::string sourceText(const toml::value& v) {
+  const auto loc = v.location();
+  const std::string& line = loc.line_str();
+  if (loc.line() == 0 || loc.column() == 0 || line.empty() || loc.column() - 1 + loc.region() > line.size()) return "";
+  return line.substr(loc.column() - 1, loc.region());
+}
+
+/// toml11 reads an integer past 64 bits as INT64_MAX or INT64_MIN (its stream saturates):
+/// the value as written, exactly, or nullopt when it does not fit.
+std::optional<std::int64_t> exactInteger(const toml::value& v) {
+  const std::int64_t x = v.as_integer();
+  if (x != std::numeric_limits<std::int64_t>::max() && x != std::numeric_limits<std::int64_t>::min()) return x;
+  const std::string text = sourceText(v);
+  if (text.empty()) return x;
+  return parseInteger(text);
+}
+
 std::string tomlTypeName(const toml::value& v) {
   std::ostringstream out;
   out << v.type();
@@ -219,9 +237,10 @@ class Reader {
       }
       case KeyType::Integer: {
         if (!v.is_integer()) throw wrongType("an integer" + allowed);
-        const std::int64_t x = v.as_integer();
-        if (!spec.range.contains(double(x))) throw outOfRange(std::to_string(x));
-        return x;
+        const std::optional<std::int64_t> x = exactInteger(v);
+        if (!x) throw outOfRange(sourceText(v) + ", past 64 bits");
+        if (!spec.range.containsInteger(*x)) throw outOfRange(std::to_string(*x));
+        return *x;
       }
       case KeyType::Boolean:
         if (!v.is_boolean()) throw wrongType("true or false");
@@ -238,8 +257,10 @@ class Reader {
         std::vector<int> out;
         for (const auto& e : v.as_array()) {
           if (!e.is_integer()) throw ConfigError(spec.key + " must be a list of integers" + where(e));
-          if (!spec.range.contains(double(e.as_integer()))) throw outOfRange(std::to_string(e.as_integer()));
-          out.push_back(int(e.as_integer()));
+          const std::optional<std::int64_t> x = exactInteger(e);
+          if (!x) throw outOfRange(sourceText(e) + ", past 64 bits");
+          if (!spec.range.containsInteger(*x)) throw outOfRange(std::to_string(*x));
+          out.push_back(int(*x));
         }
         if (out.empty()) throw outOfRange("[]");
         return out;
@@ -420,8 +441,11 @@ RunConfig loadConfig(const std::string& preset, const std::optional<std::string>
   toml::value root = presetTable(preset);
   std::vector<RenamedKey> renamed;
   if (file) {
+    if (std::filesystem::is_directory(*file))
+      throw ConfigError("configuration file " + *file + " is a directory, not a TOML file");
+    if (!std::filesystem::exists(*file)) throw ConfigError("configuration file not found: " + *file);
     if (!std::filesystem::is_regular_file(*file))
-      throw ConfigError("configuration file not found: " + *file);
+      throw ConfigError("configuration file " + *file + " is not a regular file");
     std::ifstream in(*file, std::ios::binary);
     if (!in) throw ConfigError("configuration file cannot be read: " + *file);
     std::ostringstream text;

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "grainpile/core/constants.hpp"
+#include "grainpile/core/error.hpp"
 
 namespace grainpile::app {
 
@@ -34,12 +35,18 @@ std::string formatNumber(double v) {
   return out.str();
 }
 
-Range above(double lo) { return {lo, std::nullopt, true, false}; }
-Range atLeast(double lo) { return {lo, std::nullopt, false, false}; }
-Range closed(double lo, double hi) { return {lo, hi, false, false}; }
-Range open(double lo, double hi) { return {lo, hi, true, true}; }
-Range leftOpen(double lo, double hi) { return {lo, hi, true, false}; }   ///< (lo, hi]
-Range rightOpen(double lo, double hi) { return {lo, hi, false, true}; }  ///< [lo, hi)
+Range atLeast(double lo) { return {lo, std::nullopt, false, false, std::nullopt, std::nullopt}; }
+Range closed(double lo, double hi) { return {lo, hi, false, false, std::nullopt, std::nullopt}; }
+Range open(double lo, double hi) { return {lo, hi, true, true, std::nullopt, std::nullopt}; }
+Range leftOpen(double lo, double hi) { return {lo, hi, true, false, std::nullopt, std::nullopt}; }   ///< (lo, hi]
+Range rightOpen(double lo, double hi) { return {lo, hi, false, true, std::nullopt, std::nullopt}; }  ///< [lo, hi)
+/// [lo, hi] of an integer key, exactly.
+Range integers(std::int64_t lo, std::int64_t hi) {
+  Range r = closed(double(lo), double(hi));
+  r.intLo = lo;
+  r.intHi = hi;
+  return r;
+}
 
 // A key's member, as a generic lambda: FIELD(model.wallEta) reads and writes c.model.wallEta.
 #define FIELD(member) [](auto& c) -> auto& { return c.member; }
@@ -142,26 +149,33 @@ std::vector<KeySpec> buildSchema() {
   using protocol::RoughnessSignal;
   const ModelType A = ModelType::A, B = ModelType::B;
   std::vector<KeySpec> s;
-  s.push_back(integer("seed", FIELD(seed), atLeast(0), "seeds every random choice (preparation); same seed, same numbers"));
+  s.push_back(integer("seed", FIELD(seed), integers(0, kMaxSeed),
+                      "seeds every random choice (preparation); same seed, same numbers; 63-bit, so that every seed reads back as given"));
 
   // [model], [grain], [base]: the System's ModelParams.
   s.push_back(choice("model.type", FIELD(model.type), std::vector<std::pair<std::string, ModelType>>{{"A", A}, {"B", B}},
                      "A: exp-6 repulsion, dissipation at the walls; B: Hertz contact with restitution"));
-  s.push_back(number("grain.radius", FIELD(model.grain.radius), "m", above(0), "disk radius r (sigma = 2 r)"));
-  s.push_back(number("grain.mass", FIELD(model.grain.mass), "kg", above(0), "disk mass m"));
-  s.push_back(number("model.gravity", FIELD(model.gravity), "m/s^2", atLeast(0), "g"));
+  s.push_back(number("grain.radius", FIELD(model.grain.radius), "m", closed(1e-6, 1),
+                     "disk radius r (sigma = 2 r); a micron powder to a boulder"));
+  s.push_back(number("grain.mass", FIELD(model.grain.mass), "kg", closed(1e-18, 1e4),
+                     "disk mass m; a micron grain (~1e-15 kg) to a boulder, with room on both sides"));
+  s.push_back(number("model.gravity", FIELD(model.gravity), "m/s^2", closed(0, 1000),
+                     "g; up to 100 times Earth's (a centrifuge)"));
   s.push_back(number("model.eta", FIELD(model.wallEta), "", closed(0, 1),
                      "fraction of the normal kinetic energy lost in a side-wall collision"));
-  s.push_back(onlyFor(A, number("model.epsilon", FIELD(model.exp6.epsilon), "J", above(0), "model A: exp-6 energy scale eps")));
-  s.push_back(onlyFor(A, number("model.alpha", FIELD(model.exp6.alpha), "", above(6), "model A: exp-6 steepness alpha")));
-  s.push_back(onlyFor(B, number("model.normal_stiffness", FIELD(model.hertz.normalStiffness), "N/m^1.5", above(0), "model B: Hertz k_n")));
+  s.push_back(onlyFor(A, number("model.epsilon", FIELD(model.exp6.epsilon), "J", closed(1e-30, 1e9),
+                                    "model A: exp-6 energy scale eps (of the order of m g sigma and above: 1e-30 J is below a micron grain's, 1e9 J above a boulder's)")));
+  s.push_back(onlyFor(A, number("model.alpha", FIELD(model.exp6.alpha), "", leftOpen(6, 1000),
+                                    "model A: exp-6 steepness alpha (typically 10 to 100; steeper needs steps too small to run)")));
+  s.push_back(onlyFor(B, number("model.normal_stiffness", FIELD(model.hertz.normalStiffness), "N/m^1.5", closed(1e-3, 1e15),
+                                "model B: Hertz k_n (glass beads of a millimetre: about 1e9; the bounds leave many decades each way)")));
   s.push_back(onlyFor(B, number("model.restitution", FIELD(model.hertz.restitution), "", leftOpen(0, 1),
                                 "model B: restitution e of a head-on collision at the reference speed (1: no damping)")));
-  s.push_back(onlyFor(B, number("model.reference_speed", FIELD(model.hertz.referenceSpeed), "m/s", atLeast(0),
+  s.push_back(onlyFor(B, number("model.reference_speed", FIELD(model.hertz.referenceSpeed), "m/s", closed(0, 1000),
                                 "model B: relative normal speed of the calibration collision; 0 means sqrt(g sigma)")));
   s.push_back(onlyFor(B, boolean("model.tsuji", FIELD(model.hertz.tsujiDamping),
                                  "model B: Tsuji-type damping ~ delta^(1/4) (e independent of speed, force continuous at contact)")));
-  s.push_back(number("model.settling_drag_rate", FIELD(model.settlingDragRate), "1/s", atLeast(0),
+  s.push_back(number("model.settling_drag_rate", FIELD(model.settlingDragRate), "1/s", closed(0, 1e6),
                      "global viscous drag during settling only (e.g. 100 for disordered model A piles)"));
   s.push_back(number("model.neighbour_skin", FIELD(model.neighbourSkin), "sigma", leftOpen(0, 1), "neighbour-list skin"));
   s.push_back(number("model.max_overlap", FIELD(model.maxOverlapFraction), "sigma", open(0, 1),
@@ -169,17 +183,18 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(choice("base.type", FIELD(model.base.type),
                      std::vector<std::pair<std::string, BaseType>>{{"row", BaseType::ImmobileRow}, {"cosine", BaseType::Cosine}},
                      "corrugation: immobile row of virtual grains, or analytic V0 (1 - cos(2 pi x / sigma)) with a floor"));
-  s.push_back(number("base.amplitude", FIELD(model.base.cosineAmplitude), "J", atLeast(0),
+  s.push_back(number("base.amplitude", FIELD(model.base.cosineAmplitude), "J", closed(0, 1e9),
                      "V0 of the cosine base (default: same barrier as the immobile row)"));
 
   // [pile]: PileParams, or a state file instead.
-  s.push_back(intList("pile.layers", FIELD(pile.layerCounts), "grains", atLeast(3),
-                      "grains per layer, from the bottom (the paper's 298/300/298/300 from the surface)",
-                      "at least 1 layer, >= 3 grains in every layer"));
+  s.push_back(intList("pile.layers", FIELD(pile.layerCounts), "grains", integers(3, 100000),
+                      "grains per layer, from the bottom (the paper's 298/300/298/300 from the surface); the whole pile within the "
+                      "grain budget of the run (see --allow-large)",
+                      "at least 1 layer, each in [3, 100000] grains"));
   s.push_back(number("pile.spacing_factor", FIELD(pile.spacingFactor), "", closed(1, 2),
                      "lattice spacing / sigma (> 1: grains start apart and settle)"));
-  s.push_back(number("pile.displacement_amplitude", FIELD(pile.displacementAmplitude), "m", atLeast(0), "uniform random displacement per axis"));
-  s.push_back(number("pile.velocity_amplitude", FIELD(pile.velocityAmplitude), "m/s", atLeast(0), "uniform random velocity per axis"));
+  s.push_back(number("pile.displacement_amplitude", FIELD(pile.displacementAmplitude), "m", closed(0, 1), "uniform random displacement per axis"));
+  s.push_back(number("pile.velocity_amplitude", FIELD(pile.velocityAmplitude), "m/s", closed(0, 1000), "uniform random velocity per axis"));
   s.push_back(number("pile.vacancy_fraction", FIELD(pile.vacancyFraction), "", closed(0, 0.5), "fraction of grains removed at random"));
   s.push_back(number("pile.size_spread", FIELD(pile.sizeSpread), "", closed(0, 0.2), "radii uniform in r (1 +- spread)"));
   s.push_back(number("pile.max_initial_overlap", FIELD(pile.maxInitialOverlap), "", rightOpen(0, 0.5),
@@ -190,22 +205,28 @@ std::vector<KeySpec> buildSchema() {
                    "CSV of positions and velocities (as written in state_*.csv) instead of the lattice; relative paths from the working directory"));
 
   // [protocol]: ProtocolParams.
-  s.push_back(number("protocol.settle_time", FIELD(protocol.settleTime), "s", atLeast(0), "longest settling stage before the first tilt (0: none)"));
+  s.push_back(number("protocol.settle_time", FIELD(protocol.settleTime), "s", closed(0, 1e4),
+                     "longest settling stage before the first tilt (0: none); at most 1e4 s (hours of simulated time)"));
   s.push_back(number("protocol.tilt_start", FIELD(protocol.tiltStartDeg), "deg", rightOpen(0, 89), "Theta_0: tilt of the settling stage"));
-  s.push_back(number("protocol.tilt_step", FIELD(protocol.tiltStepDeg), "deg", leftOpen(0, 45), "tilt increment"));
+  s.push_back(number("protocol.tilt_step", FIELD(protocol.tiltStepDeg), "deg", closed(1e-3, 45),
+                     "tilt increment; at least 0.001 deg (finer steps are below the angle's last digits in the outputs)"));
   s.push_back(number("protocol.tilt_max", FIELD(protocol.tiltMaxDeg), "deg", rightOpen(0, 89), "last tilt tried",
                      "in [protocol.tilt_start, 89) deg"));
-  s.push_back(number("protocol.t_max", FIELD(protocol.tiltDuration), "s", above(0), "longest evolution at one tilt"));
+  s.push_back(number("protocol.t_max", FIELD(protocol.tiltDuration), "s", leftOpen(0, 1e4), "longest evolution at one tilt (at most 1e4 s)"));
   s.push_back(number("protocol.min_time", FIELD(protocol.minTiltDuration), "s", atLeast(0), "no arrest test before this time in a tilt",
                      "in [0, protocol.t_max] s"));
-  s.push_back(number("protocol.arrest_speed", FIELD(protocol.arrestSpeed), "m/s", atLeast(0),
+  s.push_back(number("protocol.arrest_speed", FIELD(protocol.arrestSpeed), "m/s", closed(0, 1000),
                      "motion is arrested when KE < (1/2) sum m v^2 at this speed"));
-  s.push_back(number("protocol.post_onset_time", FIELD(protocol.postOnsetTime), "s", atLeast(0), "evolution after the layer-sliding onset"));
-  s.push_back(number("protocol.check_interval", FIELD(protocol.checkInterval), "s", above(0),
-                     "interval of arrest checks, energy rows and progress", "in (0, protocol.t_max] s"));
+  s.push_back(number("protocol.post_onset_time", FIELD(protocol.postOnsetTime), "s", closed(0, 1e4), "evolution after the layer-sliding onset"));
+  s.push_back(number("protocol.check_interval", FIELD(protocol.checkInterval), "s", closed(1e-9, 1e4),
+                     "interval of arrest checks, energy rows and progress; at least 1e-9 s (below any step), and "
+                     "protocol.t_max / protocol.check_interval energy rows per tilt within the run's budget",
+                     "in [1e-09, protocol.t_max] s"));
 
   // [observe]: ObserveParams (observables and the events they define) and the D(s) binning.
-  s.push_back(number("observe.sample_interval", FIELD(observe.sampleInterval), "s", above(0), "D(s) sample grid (the paper's tau0)"));
+  s.push_back(number("observe.sample_interval", FIELD(observe.sampleInterval), "s", closed(1e-9, 1e4),
+                     "D(s) sample grid (the paper's tau0); at least 1e-9 s (below any step), and the samples per tilt x "
+                     "surface grains within the run's budget"));
   s.push_back(choice("observe.displacement", FIELD(observe.displacement),
                      std::vector<std::pair<std::string, DisplacementMode>>{{"net", DisplacementMode::Net}, {"path", DisplacementMode::PathLength}},
                      "s: net displacement |r(t) - r(t0)| or path length"));
@@ -215,16 +236,16 @@ std::vector<KeySpec> buildSchema() {
                      std::vector<std::pair<std::string, std::optional<SurfaceRule>>>{
                          {"auto", std::nullopt}, {"lattice", SurfaceRule::Lattice}, {"geometric", SurfaceRule::Geometric}},
                      "surface rule: lattice top row, geometric (uncovered grains), auto = lattice for the perfect lattice"));
-  s.push_back(number("observe.roughness_window", FIELD(observe.roughnessWindow), "s", above(0), "Delta of Eq. 6-7"));
+  s.push_back(number("observe.roughness_window", FIELD(observe.roughnessWindow), "s", closed(1e-9, 1e4), "Delta of Eq. 6-7"));
   s.push_back(integer("observe.roughness_snapshots", FIELD(observe.roughnessSnapshots), closed(2, 1000), "snapshots per window in Eq. 6-7"));
   s.push_back(choice("observe.roughness_signal", FIELD(observe.roughnessSignal),
                      std::vector<std::pair<std::string, RoughnessSignal>>{{"top_layer", RoughnessSignal::SurfaceWidth}, {"eq6", RoughnessSignal::Eq6}},
                      "signal of the t_W detector: top-layer width, or one-snapshot Eq. 6"));
-  s.push_back(number("observe.filter_time", FIELD(observe.filterTime), "s", above(0), "time constant of the filtered roughness"));
-  s.push_back(number("observe.onset_distance", FIELD(observe.onsetDistance), "sigma", above(0), "onset: downslope displacement to pass"));
+  s.push_back(number("observe.filter_time", FIELD(observe.filterTime), "s", leftOpen(0, 1e4), "time constant of the filtered roughness"));
+  s.push_back(number("observe.onset_distance", FIELD(observe.onsetDistance), "sigma", leftOpen(0, 1e6), "onset: downslope displacement to pass"));
   s.push_back(number("observe.onset_quantile", FIELD(observe.onsetQuantile), "", open(0, 1),
                      "onset: fraction of surface grains that must pass it (0.5: the median)"));
-  s.push_back(number("observe.bin_width", FIELD(binWidth), "m", above(0),
+  s.push_back(number("observe.bin_width", FIELD(binWidth), "m", leftOpen(0, 1),
                      "D(s) bin width (default " + formatNumber(kBinWidthRadiiModelA) + " r for model A, " +
                          formatNumber(kBinWidthRadiiModelB) + " r for model B)"));
 
@@ -238,11 +259,11 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(text("integrator.table", FIELD(integrator.arkode.table),
                    "ARKODE Butcher table (e.g. BOGACKI_SHAMPINE_4_2_3, VERNER_8_5_6, FEHLBERG_13_7_8)"));
   s.push_back(number("integrator.rtol", FIELD(integrator.arkode.relativeTolerance), "", open(0, 1), "ARKODE relative tolerance"));
-  s.push_back(number("integrator.atol_position", FIELD(integrator.arkode.absoluteTolerancePosition), "m", above(0),
+  s.push_back(number("integrator.atol_position", FIELD(integrator.arkode.absoluteTolerancePosition), "m", leftOpen(0, 1),
                      "ARKODE absolute tolerance of positions"));
-  s.push_back(number("integrator.atol_velocity", FIELD(integrator.arkode.absoluteToleranceVelocity), "m/s", above(0),
+  s.push_back(number("integrator.atol_velocity", FIELD(integrator.arkode.absoluteToleranceVelocity), "m/s", leftOpen(0, 1000),
                      "ARKODE absolute tolerance of velocities"));
-  s.push_back(number("integrator.max_step", FIELD(integrator.arkode.maxStep), "s", above(0),
+  s.push_back(number("integrator.max_step", FIELD(integrator.arkode.maxStep), "s", leftOpen(0, 1),
                      "ARKODE largest step (a tenth of the shortest contact time)"));
   s.push_back(number("integrator.fixed_step", FIELD(integrator.arkode.fixedStep), "s", atLeast(0),
                      "ARKODE fixed step without error control (0: adaptive); for convergence studies",
@@ -250,7 +271,7 @@ std::vector<KeySpec> buildSchema() {
 
   // [output], [checkpoint]: what the run writes.
   s.push_back(boolean("output.snapshots", FIELD(output.snapshots), "write extended-XYZ snapshots at each tilt's end and at the onset"));
-  s.push_back(number("checkpoint.interval", FIELD(protocol.checkpointInterval), "s", atLeast(0),
+  s.push_back(number("checkpoint.interval", FIELD(protocol.checkpointInterval), "s", closed(0, 1e4),
                      "checkpoints inside a stage every this much simulated time, a whole multiple of protocol.check_interval "
                      "(0: at the end of settling and of every tilt only)"));
   return s;
@@ -282,7 +303,15 @@ bool Range::contains(double value) const {
   return true;
 }
 
+bool Range::containsInteger(std::int64_t value) const {
+  if (intLo && value < *intLo) return false;
+  if (intHi && value > *intHi) return false;
+  if (intLo || intHi) return true;
+  return contains(double(value));
+}
+
 std::string Range::text() const {
+  if (intLo && intHi) return "in [" + std::to_string(*intLo) + ", " + std::to_string(*intHi) + "]";
   if (lo && hi)
     return "in " + std::string(loOpen ? "(" : "[") + formatNumber(*lo) + ", " + formatNumber(*hi) + (hiOpen ? ")" : "]");
   if (lo) return (loOpen ? "> " : ">= ") + formatNumber(*lo);
@@ -349,6 +378,99 @@ RunConfig builtInDefaults(ModelType type, double grainRadius) {
 
 json builtInDefault(const KeySpec& spec, ModelType type) {
   return spec.get(builtInDefaults(type, GrainParams{}.radius));
+}
+
+std::optional<std::int64_t> parseInteger(const std::string& text) {
+  std::size_t i = 0;
+  bool negative = false;
+  if (i < text.size() && (text[i] == '+' || text[i] == '-')) negative = text[i++] == '-';
+  unsigned base = 10;
+  if (text.size() - i > 2 && text[i] == '0' && (text[i + 1] == 'x' || text[i + 1] == 'o' || text[i + 1] == 'b')) {
+    if (negative || text[0] == '+') return std::nullopt;  // TOML: no sign before a prefix
+    base = text[i + 1] == 'x' ? 16 : text[i + 1] == 'o' ? 8 : 2;
+    i += 2;
+  }
+  // The magnitude, up to 2^63 (the magnitude of INT64_MIN).
+  const std::uint64_t limit = std::uint64_t(INT64_MAX) + (negative ? 1 : 0);
+  std::uint64_t magnitude = 0;
+  bool digits = false, lastUnderscore = false;
+  for (; i < text.size(); ++i) {
+    const char ch = text[i];
+    if (ch == '_') {
+      if (!digits || lastUnderscore) return std::nullopt;
+      lastUnderscore = true;
+      continue;
+    }
+    unsigned d;
+    if (ch >= '0' && ch <= '9') d = unsigned(ch - '0');
+    else if (ch >= 'a' && ch <= 'f') d = unsigned(ch - 'a' + 10);
+    else if (ch >= 'A' && ch <= 'F') d = unsigned(ch - 'A' + 10);
+    else return std::nullopt;
+    if (d >= base) return std::nullopt;
+    if (magnitude > (limit - d) / base) return std::nullopt;  // would pass the limit
+    magnitude = magnitude * base + d;
+    digits = true;
+    lastUnderscore = false;
+  }
+  if (!digits || lastUnderscore) return std::nullopt;
+  if (negative) return magnitude == std::uint64_t(INT64_MAX) + 1 ? INT64_MIN : -std::int64_t(magnitude);
+  return std::int64_t(magnitude);
+}
+
+std::int64_t integerOption(const std::string& option, const std::string& text, std::int64_t lo, std::int64_t hi) {
+  const std::optional<std::int64_t> value = parseInteger(text);
+  if (!value || *value < lo || *value > hi)
+    throw ConfigError(option + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (got " +
+                      (text.empty() ? "\"\"" : text) + ")");
+  return *value;
+}
+
+void checkSeedRange(std::int64_t first, std::int64_t count) {
+  if (first < 0 || first > kMaxSeed)
+    throw ConfigError("--seed0 must be in [0, " + std::to_string(kMaxSeed) + "] (got " + std::to_string(first) + ")");
+  if (count < 1) throw ConfigError("--seeds must be >= 1 (got " + std::to_string(count) + ")");
+  if (count - 1 > kMaxSeed - first)
+    throw ConfigError("--seed0 + --seeds - 1 must be <= " + std::to_string(kMaxSeed) + " (the largest seed; got --seed0 " +
+                      std::to_string(first) + " and --seeds " + std::to_string(count) + ")");
+}
+
+std::vector<BudgetItem> runBudget(const RunConfig& c) {
+  std::vector<BudgetItem> items;
+  double grains = 0;
+  if (c.initialState.empty())
+    for (int n : c.pile.layerCounts) grains += n;
+  items.push_back({"grains", "the sum of pile.layers", "pile.layers", grains, 100000});
+  const double tilts = std::floor((c.protocol.tiltMaxDeg - c.protocol.tiltStartDeg) / c.protocol.tiltStepDeg + 1e-9) + 1;
+  items.push_back({"tilts", "(protocol.tilt_max - protocol.tilt_start) / protocol.tilt_step + 1",
+                   "protocol.tilt_step, protocol.tilt_start or protocol.tilt_max", tilts, 10000});
+  const double tiltTime = c.protocol.tiltDuration;
+  items.push_back({"energy rows per tilt", "protocol.t_max / protocol.check_interval",
+                   "protocol.check_interval or protocol.t_max", tiltTime / c.protocol.checkInterval, 1e6});
+  const double settleRows = c.protocol.settleTime / c.protocol.checkInterval;
+  items.push_back({"energy rows of the settling stage", "protocol.settle_time / protocol.check_interval",
+                   "protocol.check_interval or protocol.settle_time", settleRows, 1e6});
+  // Surface grains: the top layer of a lattice pile (a state file's pile is bounded by its file).
+  const double surface = c.initialState.empty() && !c.pile.layerCounts.empty() ? double(c.pile.layerCounts.back()) : 0;
+  items.push_back({"D(s) samples per tilt x surface grains", "protocol.t_max / observe.sample_interval x the top layer of pile.layers",
+                   "observe.sample_interval, protocol.t_max or pile.layers", tiltTime / c.observe.sampleInterval * surface, 1e7});
+  if (c.observe.displacement == observe::DisplacementMode::PathLength && c.observe.pathResolution > 0)
+    items.push_back({"path-length samples per tilt", "protocol.t_max / observe.path_resolution",
+                     "observe.path_resolution or protocol.t_max", tiltTime / c.observe.pathResolution, 1e8});
+  items.push_back({"roughness snapshots per tilt", "protocol.t_max / observe.roughness_window x observe.roughness_snapshots",
+                   "observe.roughness_window or protocol.t_max",
+                   tiltTime / c.observe.roughnessWindow * c.observe.roughnessSnapshots, 1e7});
+  return items;
+}
+
+void checkBudget(const RunConfig& config, const std::string& allowFlag) {
+  for (const BudgetItem& item : runBudget(config)) {
+    if (std::isfinite(item.value) && item.value <= item.limit) continue;
+    std::ostringstream msg;
+    msg.precision(6);
+    msg << "the run would have " << item.value << " " << item.what << " (" << item.formula << "), over the budget of "
+        << item.limit << ": change " << item.keys << ", or pass " << allowFlag << " to run it anyway";
+    throw ConfigError(msg.str());
+  }
 }
 
 std::string formatValue(const json& value) {

@@ -16,6 +16,7 @@
  * threads, [output] and [checkpoint] what the run writes. Keys renamed to make the sections
  * match are listed by renamedKeys(); their old names are still read, with a note.
  */
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -36,8 +37,12 @@ std::string typeName(KeyType type);
 struct Range {
   std::optional<double> lo, hi;
   bool loOpen = false, hiOpen = false;
+  /// Exact bounds of an integer key (lo and hi hold them as doubles too, rounded).
+  std::optional<std::int64_t> intLo, intHi;
   /// Finite (for floats) and inside the bounds.
   bool contains(double value) const;
+  /// Inside the exact integer bounds (or, without them, the double bounds).
+  bool containsInteger(std::int64_t value) const;
   /// "in [0, 1]", "> 0", ">= 3", or "" when unbounded.
   std::string text() const;
 };
@@ -85,6 +90,39 @@ RunConfig builtInDefaults(ModelType type, double grainRadius);
 
 /// A key's built-in default for the given model type (grain radius: its default), as JSON.
 nlohmann::json builtInDefault(const KeySpec& spec, ModelType type);
+
+/// The largest seed: seeds are 63-bit, in [0, kMaxSeed] (an ensemble's seeds too).
+inline constexpr std::int64_t kMaxSeed = INT64_MAX;
+
+/// An integer as TOML writes it (decimal with an optional sign, 0x / 0o / 0b, '_' between
+/// digits) or as a command-line option gives it (decimal), exactly: nullopt when the text is
+/// not an integer or does not fit in 64 signed bits (nothing wraps, nothing is capped).
+std::optional<std::int64_t> parseInteger(const std::string& text);
+
+/// A command-line option's integer in [lo, hi]; else ConfigError "OPTION must be an integer
+/// in [lo, hi] (got TEXT)".
+std::int64_t integerOption(const std::string& option, const std::string& text, std::int64_t lo, std::int64_t hi);
+
+/// The seeds first, ..., first + count - 1 (ensemble members): count >= 1 and the last seed
+/// <= kMaxSeed, checked without overflow; else ConfigError naming --seed0 and --seeds.
+void checkSeedRange(std::int64_t first, std::int64_t count);
+
+/// What a run would hold or write, against the budget a run may use without --allow-large.
+struct BudgetItem {
+  std::string what;     ///< "grains", "tilts", ...
+  std::string formula;  ///< how it follows from the keys, e.g. "protocol.t_max / protocol.check_interval"
+  std::string keys;     ///< the keys to change
+  double value = 0;
+  double limit = 0;
+};
+
+/// The run's size against the budgets (grains, tilts, energy rows per tilt, D(s) samples
+/// per tilt x surface grains).
+std::vector<BudgetItem> runBudget(const RunConfig& config);
+
+/// ConfigError for the first budget the configuration exceeds, naming the keys and the
+/// flag that allows it (`allowFlag`, e.g. "--allow-large").
+void checkBudget(const RunConfig& config, const std::string& allowFlag);
 
 /// A JSON value as the docs and messages print it (numbers with 6 significant digits).
 std::string formatValue(const nlohmann::json& value);

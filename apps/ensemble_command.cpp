@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "config.hpp"
+#include "config_schema.hpp"
 #include "ensemble_member.hpp"
 #include "ensemble_mpi.hpp"
 #include "ensemble_plan.hpp"
@@ -76,6 +77,7 @@ Exit codes: 0 every member completed, 1 a member failed (the others are aggregat
 struct EnsembleOptions {
   EnsembleSettings settings;
   std::vector<std::string> gridTexts;
+  std::string seedsText, seed0Text = "1";  ///< --seeds, --seed0 as given (parsed without wrapping)
   std::string plotScript = defaultPlotScript();
   bool pythonGiven = false;  ///< --python was given: no fallback interpreter
 };
@@ -419,6 +421,11 @@ int runUnderMpi(EnsembleOptions& opt) {
 
 int ensembleCommand(EnsembleOptions& opt) {
   for (const std::string& g : opt.gridTexts) opt.settings.grid.push_back(parseGridOption(g));
+  const std::int64_t seeds = integerOption("--seeds", opt.seedsText, 1, kMaxEnsembleSeeds);
+  const std::int64_t seed0 = integerOption("--seed0", opt.seed0Text, 0, kMaxSeed);
+  checkSeedRange(seed0, seeds);
+  opt.settings.seeds = std::size_t(seeds);
+  opt.settings.seed0 = std::uint64_t(seed0);
   requireParam(std::isfinite(opt.settings.minDisplacement) && opt.settings.minDisplacement > 0, "--min-s",
                opt.settings.minDisplacement, "> 0 m");
   if (startedByMpiLauncher()) {
@@ -439,8 +446,9 @@ void addEnsembleCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("ensemble", "Run seeds x parameter grids (in parallel or under MPI) and aggregate");
   cmd->add_option("config", s.configFile, "TOML configuration file (overlays the preset)");
   cmd->add_option("--preset", s.preset, "built-in preset: paper-A, paper-A-eta0.5, paper-B, quick")->capture_default_str();
-  cmd->add_option("--seeds", s.seeds, "K: seeds per grid point (>= 1)")->required();
-  cmd->add_option("--seed0", s.seed0, "first seed")->capture_default_str();
+  cmd->add_option("--seeds", opt->seedsText, "K: seeds per grid point, in [1, " + std::to_string(kMaxEnsembleSeeds) + "]")->required();
+  cmd->add_option("--seed0", opt->seed0Text, "first seed; the seeds --seed0 ... --seed0 + K - 1 in [0, 2^63 - 1]")->capture_default_str();
+  cmd->add_flag("--allow-large", s.allowLarge, "run members past the size budget of a run (see grainpile run --allow-large)");
   cmd->add_option("--grid", opt->gridTexts, "one grid axis, key=v1,v2,... (repeatable; every combination is run)")
       ->allow_extra_args(false);
   cmd->add_option("--set", s.sets, "override one key for every member: --set model.eta=0.5 (repeatable)")->allow_extra_args(false);

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "config.hpp"
+#include "config_schema.hpp"
 #include "grainpile/core/error.hpp"
 
 namespace grainpile::app {
@@ -71,6 +72,11 @@ GridAxis parseGridOption(const std::string& text) {
 
 EnsemblePlan planEnsemble(const EnsembleSettings& settings) {
   if (settings.seeds == 0) throw ConfigError("--seeds must be >= 1 (got 0)");
+  if (settings.seeds > std::size_t(kMaxEnsembleSeeds))
+    throw ConfigError("--seeds must be in [1, " + std::to_string(kMaxEnsembleSeeds) + "] (got " + std::to_string(settings.seeds) + ")");
+  if (settings.seed0 > std::uint64_t(kMaxSeed))
+    throw ConfigError("--seed0 must be in [0, " + std::to_string(kMaxSeed) + "] (got " + std::to_string(settings.seed0) + ")");
+  checkSeedRange(std::int64_t(settings.seed0), std::int64_t(settings.seeds));
   std::set<std::string> setKeys;
   for (const std::string& s : settings.sets) {
     const std::string key = keyOf(s);
@@ -121,7 +127,9 @@ EnsemblePlan planEnsemble(const EnsembleSettings& settings) {
       m.sets.push_back("seed=" + std::to_string(m.seed));
       m.directory = std::filesystem::path("members") / point.label / ("seed-" + std::to_string(m.seed));
       try {
-        m.resolved = loadConfig(settings.preset, settings.configFile, m.sets).resolved;
+        const RunConfig config = loadConfig(settings.preset, settings.configFile, m.sets);
+        if (!settings.allowLarge) checkBudget(config, "--allow-large");
+        m.resolved = config.resolved;
       } catch (const ConfigError& e) {
         throw ConfigError(std::string(e.what()) +
                           (point.values.empty() ? "" : " (at grid point " + point.label + ")"));

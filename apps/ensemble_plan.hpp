@@ -34,7 +34,11 @@ struct EnsembleSettings {
   bool plot = false;
   std::string python = "python3";
   bool quiet = false;
+  bool allowLarge = false;           ///< --allow-large: members past the run budget (checkBudget)
 };
+
+/// The most seeds per grid point (--seeds).
+inline constexpr std::int64_t kMaxEnsembleSeeds = 100000;
 
 /// One combination of grid values.
 struct GridPoint {

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "config.hpp"
+#include "config_schema.hpp"
 #include "exit_code.hpp"
 #include "grainpile/core/error.hpp"
 #include "run_session.hpp"
@@ -28,6 +29,29 @@ void checkResumeOptions(const RunOptions& opt) {
   if (opt.outGiven && fs::path(opt.out) != fs::path(*opt.resume))
     throw ConfigError("--out cannot differ from --resume: a run continues in its own directory");
   if (opt.force) throw ConfigError("--force cannot be combined with --resume");
+}
+
+void checkOutDirectory(const std::string& out) {
+  if (out.empty()) throw ConfigError("--out must name a directory (got \"\")");
+  const fs::path dir(out);
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) throw ConfigError("--out " + out + " exists and is not a directory");
+    return;
+  }
+  // The topmost part of the path that is not there: made and removed again.
+  fs::path top = dir;
+  for (fs::path p = dir; !p.empty() && p != p.parent_path() && !fs::exists(p, ec); p = p.parent_path()) top = p;
+  for (fs::path p = dir.parent_path(); !p.empty(); p = p.parent_path()) {
+    if (fs::exists(p, ec)) {
+      if (!fs::is_directory(p, ec)) throw ConfigError("--out " + out + " cannot be created: " + p.string() + " is not a directory");
+      break;
+    }
+    if (p == p.parent_path()) break;
+  }
+  fs::create_directories(dir, ec);
+  if (ec) throw ConfigError("--out " + out + " cannot be created: " + ec.message());
+  fs::remove_all(top, ec);
 }
 
 namespace {
@@ -64,7 +88,11 @@ int runCommand(const RunOptions& opt) {
   checkResumeOptions(opt);
   // Bad input is refused before the signal handlers go in.
   std::optional<RunConfig> config;
-  if (!opt.resume) config = loadConfig(opt.preset, opt.configFile, opt.sets);
+  if (!opt.resume) {
+    config = loadConfig(opt.preset, opt.configFile, opt.sets);
+    if (!opt.allowLarge) checkBudget(*config, "--allow-large");
+    checkOutDirectory(opt.out);
+  }
   RunDirectoryOptions dirOptions;
   dirOptions.progress = !opt.quiet && isatty(STDERR_FILENO);
   dirOptions.force = opt.force;
@@ -95,6 +123,8 @@ void addRunCommand(CLI::App& app) {
                   "continue the stopped run in this directory from its last checkpoint (configuration from the checkpoint)");
   run->add_flag("--quiet", opt->quiet, "no progress line");
   run->add_flag("--force", opt->force, "overwrite a non-empty directory that is not a grainpile run");
+  run->add_flag("--allow-large", opt->allowLarge,
+                "run a configuration past the size budget (grains, tilts, energy rows, D(s) samples; see docs/keys.md)");
   run->callback([opt, presetOption, outOption]() {
     opt->presetGiven = presetOption->count() > 0;
     opt->outGiven = outOption->count() > 0;

@@ -24,6 +24,7 @@ struct RunOptions {
   std::optional<std::string> resume;      ///< --resume DIR
   bool quiet = false;
   bool force = false;
+  bool allowLarge = false;                ///< --allow-large: run past the budget of checkBudget
 };
 
 /**
@@ -33,6 +34,13 @@ struct RunOptions {
  *   or an --out other than the --resume directory
  */
 void checkResumeOptions(const RunOptions& options);
+
+/**
+ * That --out names a directory that is there or can be made: not empty, and every part of
+ * its path that exists a directory in which the rest can be created (tried, then removed).
+ * @throws ConfigError naming --out and the reason
+ */
+void checkOutDirectory(const std::string& out);
 
 /// Registers `grainpile run` and `grainpile keys`.
 void addRunCommand(CLI::App& app);

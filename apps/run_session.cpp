@@ -152,7 +152,7 @@ nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunD
     return summary;
   } catch (const RunInterrupted&) {
     throw;
-  } catch (const Error& e) {
+  } catch (const std::exception& e) {  // an Error, and also std::bad_alloc or any other
     sink.flushAll();
     summary["status"] = "failed";
     summary["error"] = e.what();

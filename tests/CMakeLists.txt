@@ -42,6 +42,9 @@ if(TARGET grainpile_app)
     add_test(NAME cli_bad_input_${part}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_bad_input_cli.sh $<TARGET_FILE:grainpile_app> ${part})
   endforeach()
+  # Ranges that cannot wrap, extremes refused before any work (issue 18).
+  add_test(NAME cli_ranges
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ranges_cli.sh $<TARGET_FILE:grainpile_app>)
 endif()
 
 # End-to-end test of `grainpile ensemble`: the same aggregates with --jobs 1, --jobs 2 and
