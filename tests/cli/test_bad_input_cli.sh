@@ -105,7 +105,7 @@ expect_error state-and-lattice "pile.spacing_factor has no effect with pile.init
 expect_error onset-unreachable "observe.onset_distance = 50.* can never be reached" --set observe.onset_distance=50.0
 expect_error window-long "observe.roughness_window is longer than protocol.t_max" --set protocol.t_max=0.01 --set protocol.min_time=0.0 --set protocol.check_interval=0.001
 expect_error checkpoint-multiple "checkpoint.interval must be 0 or a whole multiple of protocol.check_interval = 0.001 s (got 0.0125 s)" --set checkpoint.interval=0.0125
-expect_error checkpoint-negative "checkpoint.interval must be >= 0 s" --set checkpoint.interval=-1.0
+expect_error checkpoint-negative "checkpoint.interval must be in .0, 10000. s" --set checkpoint.interval=-1.0
 expect_error checkpoint-type "checkpoint.interval must be a number" --set checkpoint.interval=often
 expect_error threads-range "integrator.threads must be 1 or 2 (got 3)" --set integrator.threads=3
 # An old key name is read as the new one, with a note naming both.

@@ -196,8 +196,8 @@ TEST_CASE("A value of the wrong type or out of range names the key and what it a
   CHECK(errorOf({"model.type=\"C\""}) == "model.type must be one of A | B (got \"C\")");
   CHECK(errorOf({"model.type=1"}) == "model.type must be one of A | B (got integer)");
   CHECK(errorOf({"pile.initial_state=1"}) == "pile.initial_state must be a string (got integer)");
-  CHECK(errorOf({"pile.layers=[5, 2]"}) == "pile.layers must be at least 1 layer, >= 3 grains in every layer (got 2)");
-  CHECK(errorOf({"pile.layers=[]"}) == "pile.layers must be at least 1 layer, >= 3 grains in every layer (got [])");
+  CHECK(errorOf({"pile.layers=[5, 2]"}) == "pile.layers must be at least 1 layer, each in [3, 100000] grains (got 2)");
+  CHECK(errorOf({"pile.layers=[]"}) == "pile.layers must be at least 1 layer, each in [3, 100000] grains (got [])");
   CHECK(errorOf({"pile.layers=5"}) == "pile.layers must be a list of integers (got integer)");
   CHECK(errorOf({"integrator.dt=nan"}) == "integrator.dt must be in (0, 0.001] s (got nan)");
   CHECK(errorOf({}, "[model]\neta = 2.0\n") == "model.eta must be in [0, 1] (test.toml line 2) (got 2)");

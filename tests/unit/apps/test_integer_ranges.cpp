@@ -72,7 +72,7 @@ TEST_CASE("checkSeedRange: the last seed must not pass 2^63 - 1", "[apps]") {
                     "9223372036854775807 and --seeds 2)");
   CHECK_THROWS_AS(checkSeedRange(1, 0), ConfigError);
   CHECK_THROWS_AS(checkSeedRange(-1, 1), ConfigError);
-  CHECK_THROWS_AS(checkSeedRange(1, INT64_MAX), ConfigError);
+  CHECK_THROWS_AS(checkSeedRange(2, INT64_MAX), ConfigError);
 }
 
 TEST_CASE("checkBudget refuses a run past its size budget and names the keys and the flag", "[apps]") {
