@@ -203,7 +203,7 @@ nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunD
     return summary;
   } catch (const RunInterrupted&) {
     throw;
-  } catch (const Error& e) {
+  } catch (const std::exception& e) {  // an Error, and also std::bad_alloc or any other
     // Nothing here may throw in place of e: a file that cannot be written is reported, not fatal twice.
     sink.closeAfterFailure(std::string("failed: ") + e.what() +
                            (fs::exists(dir / kCheckpoint) ? "; the last checkpoint is kept in " + (dir / kCheckpoint).string() : ""));
