@@ -26,28 +26,7 @@ ensemble=(ensemble --seeds 4 --grid model.eta=0.95,0.5 "${short[@]}" --quiet)
 json_field() { python3 -c "import json, sys; d = json.load(open(sys.argv[1])); print($2)" "$1"; }
 
 # same_results A B: the two ensemble.json agree on everything but how they ran.
-same_results() {
-  python3 - "$1" "$2" <<'PY'
-import json, sys
-def results(path):
-    d = json.load(open(path))
-    d.pop('run')
-    for m in d['members']:
-        m.pop('execution')
-    return d
-a, b = results(sys.argv[1]), results(sys.argv[2])
-if a != b:
-    for key in a:
-        if a[key] != b.get(key):
-            print('differs in', key, file=sys.stderr)
-            if key == 'members':
-                for x, y in zip(a[key], b[key]):
-                    if x != y:
-                        print(json.dumps(x), '\n', json.dumps(y), file=sys.stderr)
-                        break
-    sys.exit(1)
-PY
-}
+same_results() { python3 "$(dirname "${BASH_SOURCE[0]}")/same_ensemble_results.py" "$1" "$2"; }
 
 # 1. Configuration errors: exit 2, the problem named, no directory created.
 expect_error() {

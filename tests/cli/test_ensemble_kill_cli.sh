@@ -25,23 +25,7 @@ ensemble=(ensemble --seeds 2 --jobs 2 --preset quick --set protocol.tilt_start=2
   --set checkpoint.interval=0.01 --quiet)
 
 # same_results A B: the two ensemble.json agree on everything but how they ran.
-same_results() {
-  python3 - "$1" "$2" <<'PY'
-import json, sys
-def results(path):
-    d = json.load(open(path))
-    d.pop('run')
-    for m in d['members']:
-        m.pop('execution')
-    return d
-a, b = results(sys.argv[1]), results(sys.argv[2])
-if a != b:
-    for key in a:
-        if a[key] != b.get(key):
-            print('differs in', key, file=sys.stderr)
-    sys.exit(1)
-PY
-}
+same_results() { python3 "$(dirname "${BASH_SOURCE[0]}")/same_ensemble_results.py" "$1" "$2"; }
 # alive PID: the process exists and is not a zombie.
 alive() {
   local state
