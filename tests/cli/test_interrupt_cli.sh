@@ -54,19 +54,21 @@ PY
 "$bin" run --quiet --resume "$work/sigINT" > "$work/again.out" 2>&1 || fail "resume of a completed run"
 grep -q "nothing to resume" "$work/again.out" || fail "completed run: $(cat "$work/again.out")"
 
-# Refusals: exit 2, a clear message, nothing changed.
+# Refusals: exit 2, a clear message, nothing changed. run.lock is left out: the refused
+# process takes the lock and writes its PID there, whose number of digits may differ.
+listing() { (cd "$1" && find . -type f ! -name run.lock -printf '%p %s\n' | sort && find . -type f ! -name run.lock -exec md5sum {} + | sort) | md5sum; }
 expect_refusal() {
   local name=$1 pattern=$2 dir=$3
   shift 3
   local before
-  before=$(cd "$dir" && ls -l --time-style=+ | md5sum)
+  before=$(listing "$dir")
   set +e
   "$bin" run --quiet --resume "$dir" "$@" > "$work/err.txt" 2>&1
   local code=$?
   set -e
   [ "$code" -eq 2 ] || fail "$name: exit code $code, expected 2 ($(cat "$work/err.txt"))"
   grep -q -- "$pattern" "$work/err.txt" || fail "$name: message lacks '$pattern': $(cat "$work/err.txt")"
-  [ "$before" = "$(cd "$dir" && ls -l --time-style=+ | md5sum)" ] || fail "$name: the directory changed"
+  [ "$before" = "$(listing "$dir")" ] || fail "$name: the directory changed"
   echo "ok: $name -> $(head -c 220 "$work/err.txt")"
 }
 d=$work/sigTERM
