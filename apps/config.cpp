@@ -311,14 +311,15 @@ void checkCombinations(const Reader& r, const RunConfig& c) {
   if (c.protocol.settleTime == 0 && c.model.settlingDragRate > 0 && r.userSet("model.settling_drag_rate"))
     refuse("model.settling_drag_rate", "acts during settling only, and protocol.settle_time = 0 turns settling off");
   if (!c.initialState.empty()) {
-    for (const char* k : {"pile.layers", "pile.spacing_factor", "pile.displacement_amplitude", "pile.velocity_amplitude",
+    for (const char* k : {"pile.layers", "pile.box_width", "pile.spacing_factor", "pile.displacement_amplitude", "pile.velocity_amplitude",
                           "pile.vacancy_fraction", "pile.size_spread", "pile.order"})
       if (r.userSet(k)) refuse(k, "has no effect with pile.initial_state (the grains come from the file)");
   } else if (!c.pile.layerCounts.empty()) {
     const int longest = *std::max_element(c.pile.layerCounts.begin(), c.pile.layerCounts.end());
-    if (c.observe.onsetDistance >= double(longest)) {
+    const double width = c.pile.boxWidthSigma > 0 ? c.pile.boxWidthSigma : double(longest);
+    if (c.observe.onsetDistance >= width) {
       std::ostringstream why;
-      why << "= " << c.observe.onsetDistance << " sigma can never be reached: the pile is " << longest << " grains long";
+      why << "= " << c.observe.onsetDistance << " sigma can never be reached: the box is " << width << " sigma wide";
       refuse("observe.onset_distance", why.str());
     }
   }

@@ -191,8 +191,11 @@ std::vector<KeySpec> buildSchema() {
                       "grains per layer, from the bottom (the paper's 298/300/298/300 from the surface); the whole pile within the "
                       "grain budget of the run (see --allow-large)",
                       "at least 1 layer, each in [3, 100000] grains"));
+  s.push_back(number("pile.box_width", FIELD(pile.boxWidthSigma), "sigma", closed(0, 1e6),
+                     "box width between the side walls, independent of the spacing and the size spread; 0: the longest layer "
+                     "of pile.layers (the paper's 300); each layer holds as many of its grains as fit at the lattice constant"));
   s.push_back(number("pile.spacing_factor", FIELD(pile.spacingFactor), "", closed(1, 2),
-                     "lattice spacing / sigma (> 1: grains start apart and settle)"));
+                     "lattice constant / (sigma (1 + size_spread)) (> 1: grains start apart and settle); the box keeps its width"));
   s.push_back(number("pile.displacement_amplitude", FIELD(pile.displacementAmplitude), "m", closed(0, 1), "uniform random displacement per axis"));
   s.push_back(number("pile.velocity_amplitude", FIELD(pile.velocityAmplitude), "m/s", closed(0, 1000), "uniform random velocity per axis"));
   s.push_back(number("pile.vacancy_fraction", FIELD(pile.vacancyFraction), "", closed(0, 0.5), "fraction of grains removed at random"));

@@ -78,7 +78,9 @@ void OutputSink::onSettled(const protocol::SettleResult& r, const State& s) {
   std::ostringstream out;
   out << "settled: " << r.duration << " s simulated, arrested " << (r.arrested ? "yes" : "no")
       << ", kinetic energy " << r.kineticEnergy << " J, " << r.work.steps << " steps, "
-      << r.wallSeconds << " s wall";
+      << r.wallSeconds << " s wall; " << r.pile.grains << " grains in a box of " << r.pile.boxWidthSigma
+      << " sigma, " << r.pile.layers << " layers, top layer " << r.pile.topLayerGrains << " grains ("
+      << 100.0 * r.pile.topLayerOccupancy << " % of a row), packing fraction " << r.pile.packingFraction;
   log(out.str());
   writeSnapshot("settled", s, config_.protocol.tiltStartDeg);
 }
@@ -143,7 +145,8 @@ void OutputSink::onTiltEnd(const protocol::TiltResult& r, const State& s) {
   flushAll();
   std::ostringstream out;
   out << "tilt " << r.tiltDeg << " deg done: " << r.duration << " s, arrested "
-      << (r.arrested ? "yes" : "no") << ", onset " << (r.onset ? "yes" : "no") << ", "
+      << (r.arrested ? "yes" : "no") << ", onset " << (r.onset ? "yes" : "no") << ", started from rest "
+      << (r.startedFromRest ? "yes" : "no") << " (kinetic energy " << r.startKineticEnergy << " J), "
       << r.work.steps << " steps, " << r.wallSeconds << " s wall";
   log(out.str());
   writeSnapshot("tilt_" + tiltTag(r.tiltDeg), s, r.tiltDeg);

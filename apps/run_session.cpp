@@ -89,6 +89,9 @@ nlohmann::json headerSummary(const RunConfig& config, const model::Pile& pile, c
   summary["config"] = config.resolved;
   summary["grains"] = pile.grainCount();
   summary["box_width_m"] = pile.boxWidth;
+  summary["box_width_sigma"] = pile.boxWidth / (2 * config.model.grain.radius);
+  // Grains each lattice layer was built with (null for a pile from a state file).
+  summary["layer_grains"] = pile.layerGrains.empty() ? nlohmann::json(nullptr) : nlohmann::json(pile.layerGrains);
   summary["surface_rule"] = protocol.surfaceRule() == observe::SurfaceRule::Lattice ? "lattice" : "geometric";
   summary["onset_criterion"] = "quantile " + std::to_string(config.observe.onsetQuantile) +
                                " of the surface grains' downslope displacement exceeds " +
@@ -121,6 +124,8 @@ void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
                         {"surface_grains", t.surfaceGrains},
                         {"top_layer_grains", t.topLayerGrains},
                         {"roughness_minima_s", t.roughnessMinima},
+                        {"start_kinetic_energy_J", t.startKineticEnergy},
+                        {"started_from_rest", t.startedFromRest},
                         {"final_kinetic_energy_J", t.finalKineticEnergy},
                         {"work", statsJson(t.work)},
                         {"wall_s", t.wallSeconds}};
@@ -133,6 +138,15 @@ void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
                        {"kinetic_energy_J", result.settle.kineticEnergy},
                        {"work", statsJson(result.settle.work)},
                        {"wall_s", result.settle.wallSeconds}};
+  // The settled pile (docs/physics.md "The settled pile"); null until settling has ended.
+  const observe::PileDescription& p = result.settle.pile;
+  summary["settled_pile"] = p.grains == 0 ? nlohmann::json(nullptr)
+                                          : nlohmann::json{{"grains", p.grains},
+                                                           {"box_width_sigma", p.boxWidthSigma},
+                                                           {"layers", p.layers},
+                                                           {"top_layer_grains", p.topLayerGrains},
+                                                           {"top_layer_occupancy", p.topLayerOccupancy},
+                                                           {"packing_fraction", p.packingFraction}};
   summary["tilts"] = tilts;
   summary["avalanche"] = result.avalanche;
   summary["theta_aval_deg"] = result.avalanche ? nlohmann::json(result.avalancheTiltDeg) : nlohmann::json(nullptr);

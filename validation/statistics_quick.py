@@ -28,7 +28,7 @@ LITERAL_MAX_S = 2e-5  # 0.01 sigma
 
 def ensemble(exe, out, settings, seeds):
     cmd = [exe, "ensemble", "--preset", "quick", "--seeds", str(seeds), "--out", str(out), "--jobs", "2", "--quiet"]
-    for k, v in settings.items():
+    for k, v in study.legacy_geometry(settings).items():
         cmd += ["--set", f"{k}={v}"]
     rc = subprocess.call(cmd)
     if rc != 0:

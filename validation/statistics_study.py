@@ -159,6 +159,18 @@ def full_points():
 STUDIES = ["map", "steps", "paper", "full"]
 
 
+def legacy_geometry(settings):
+    """The settings with the box these studies were measured in: n_max a wide, a = sigma f
+    (1 + spread), as the pile was built before pile.box_width existed (validation/README.md,
+    "Geometry of these measurements")."""
+    if "pile.box_width" in settings:
+        return settings
+    layers = [int(n) for n in settings["pile.layers"].strip("[]").split(",")]
+    f = float(settings.get("pile.spacing_factor", "1.02"))  # the quick preset's
+    spread = float(settings.get("pile.size_spread", "0"))
+    return {**settings, "pile.box_width": repr(max(layers) * f * (1 + spread))}
+
+
 def points(study):
     """(directory relative to WORK, settings) of every ensemble of a study."""
     out = []
@@ -187,7 +199,7 @@ def points(study):
     for _, settings, _ in out:  # ARKODE's steps follow rtol: grainpile refuses a dt with it
         if settings["integrator.method"] == "arkode":
             settings.pop("integrator.dt", None)
-    return out
+    return [(rel, legacy_geometry(settings), seeds) for rel, settings, seeds in out]
 
 
 def grainpile(build):

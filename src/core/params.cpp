@@ -54,6 +54,8 @@ void PileParams::validate() const {
                "a list of at least 1 layer");
   for (int c : layerCounts)
     requireParam(c >= 3, "pile.layers", double(c), ">= 3 grains in every layer");
+  requireParam(finite(boxWidthSigma) && (boxWidthSigma == 0 || (boxWidthSigma >= 3 && boxWidthSigma <= 1e6)),
+               "pile.box_width", boxWidthSigma, "0 (the longest layer) or in [3, 1e6] sigma");
   requireParam(finite(spacingFactor) && spacingFactor >= 1 && spacingFactor <= 2,
                "pile.spacing_factor", spacingFactor, "in [1, 2]");
   requireParam(finite(displacementAmplitude) && displacementAmplitude >= 0,

@@ -98,25 +98,38 @@ Pile buildPile(const PileParams& p, const GrainParams& grain) {
   const double a = sigma * p.spacingFactor * (1 + p.sizeSpread);
   const int nMax = *std::max_element(p.layerCounts.begin(), p.layerCounts.end());
   Pile pile;
-  pile.boxWidth = nMax * a;
+  // The box is its own input: neither the spacing nor the spread widens it.
+  const double widthSigma = p.boxWidthSigma > 0 ? p.boxWidthSigma : double(nMax);
+  pile.boxWidth = widthSigma * sigma;
   fillBase(pile, sigma);
   const double layerStep = 0.5 * std::sqrt(3.0) * a;
   // The literal lattice sits in the base pockets. Any other starts above the base row by at
   // least a largest contact distance plus the jitter, wherever its grains fall in x.
   const bool literal = (a == sigma);
   const double bottom = literal ? layerStep : a + p.displacementAmplitude;
+  // Rows at the lattice constant a: a full row holds nFit, an offset row nFit - 1, centred.
+  const int nFit = int(std::floor(pile.boxWidth / a + 1e-9));
+  const double x0 = 0.5 * (pile.boxWidth - double(nFit) * a);
+  const int sigmaFit = int(std::floor(widthSigma + 1e-9));
 
   std::vector<double> xs, ys;
   std::vector<int> layers;
   for (std::size_t k = 0; k < p.layerCounts.size(); ++k) {
-    const int count = p.layerCounts[k];
     const bool offset = (k % 2) == 1;
-    if (offset && count > nMax - 1)
-      throw ConfigError("pile.layers: offset layer " + std::to_string(k) + " holds at most " +
-                        std::to_string(nMax - 1) + " grains (got " + std::to_string(count) + ")");
+    const int requested = p.layerCounts[k];
+    const int holds = offset ? sigmaFit - 1 : sigmaFit;
+    if (requested > holds) {
+      std::ostringstream out;
+      out << "pile.layers: " << (offset ? "offset " : "") << "layer " << k << " asks for " << requested
+          << " grains; a box of pile.box_width = " << widthSigma << " sigma holds at most " << holds
+          << " in " << (offset ? "an offset" : "a full") << " row";
+      throw ConfigError(out.str());
+    }
+    const int count = std::max(0, std::min(requested, offset ? nFit - 1 : nFit));
+    pile.layerGrains.push_back(count);
     const double yk = bottom + layerStep * double(k);
     for (int i = 0; i < count; ++i) {
-      xs.push_back((offset ? i + 1.0 : i + 0.5) * a);
+      xs.push_back(x0 + (offset ? i + 1.0 : i + 0.5) * a);
       ys.push_back(yk);
       layers.push_back(int(k));
     }

@@ -84,6 +84,8 @@ class Encoder {
     u64(r.topLayerGrains);
     u64(r.surfaceRule == observe::SurfaceRule::Lattice ? 0 : 1);
     f64(r.finalKineticEnergy);
+    f64(r.startKineticEnergy);
+    boolean(r.startedFromRest);
     stats(r.work);
     f64(r.wallSeconds);
   }
@@ -172,6 +174,8 @@ class Decoder {
     r.topLayerGrains = std::size_t(u64());
     r.surfaceRule = rule();
     r.finalKineticEnergy = f64();
+    r.startKineticEnergy = f64();
+    r.startedFromRest = boolean();
     r.work = stats();
     r.wallSeconds = f64();
     return r;
@@ -286,6 +290,12 @@ std::string encodeCheckpoint(const Checkpoint& c) {
   e.f64(r.settle.kineticEnergy);
   e.stats(r.settle.work);
   e.f64(r.settle.wallSeconds);
+  e.u64(r.settle.pile.grains);
+  e.f64(r.settle.pile.boxWidthSigma);
+  e.u64(std::uint64_t(r.settle.pile.layers));
+  e.u64(r.settle.pile.topLayerGrains);
+  e.f64(r.settle.pile.topLayerOccupancy);
+  e.f64(r.settle.pile.packingFraction);
   e.u64(r.tilts.size());
   for (const TiltResult& t : r.tilts) e.tilt(t);
   e.boolean(r.avalanche);
@@ -368,6 +378,12 @@ Checkpoint decodeCheckpoint(std::string_view bytes, const std::string& expectedV
   r.settle.kineticEnergy = d.f64();
   r.settle.work = d.stats();
   r.settle.wallSeconds = d.f64();
+  r.settle.pile.grains = d.u64();
+  r.settle.pile.boxWidthSigma = d.f64();
+  r.settle.pile.layers = int(d.u64());
+  r.settle.pile.topLayerGrains = d.u64();
+  r.settle.pile.topLayerOccupancy = d.f64();
+  r.settle.pile.packingFraction = d.f64();
   const std::size_t tilts = d.count(8, "the tilt results");
   for (std::size_t k = 0; k < tilts; ++k) r.tilts.push_back(d.tilt());
   r.avalanche = d.boolean();

@@ -222,6 +222,7 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   if (protocol_.settleTime == 0) result.arrested = true;
   result.duration = state.time;
   result.kineticEnergy = system_->kineticEnergy(state.data());
+  result.pile = observe::describePile(state, system_->radius(), system_->boxWidth(), grainDiameter());
   system_->setDragRate(0.0);
   result.wallSeconds = wallBase + seconds(start);
   sink.onSettled(result, state);
@@ -341,6 +342,8 @@ void TiltProtocol::beginTilt(ProtocolState& ps, ProtocolSink& sink, bool fresh) 
   tp.result.surfaceRule = rule_;
   tp.result.surfaceGrains = tp.sets.surface.size();
   tp.result.topLayerGrains = tp.sets.topLayers.size();
+  tp.result.startKineticEnergy = system_->kineticEnergy(tp.start.data());
+  tp.result.startedFromRest = tp.result.startKineticEnergy < arrestEnergy(*system_, protocol_.arrestSpeed);
   ps.stage = Stage::InTilt;
   ps.chunks = 0;
   sink.onTiltStart(tiltDeg, tp.start, tp.sets);

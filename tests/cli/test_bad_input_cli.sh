@@ -124,8 +124,10 @@ blowup() {
   shift 2
   local out=$work/blow-$name
   set +e
-  "$bin" run --quiet --out "$out" --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.03 \
-    --set checkpoint.interval=0.005 "$@" > "$work/err.txt" 2>&1
+  # box_width 20.4: the 20-grain rows at the quick preset's spacing 1.02 (the pile these
+  # blow-ups were chosen on).
+  "$bin" run --quiet --out "$out" --set "pile.layers=[20, 19, 20, 19]" --set pile.box_width=20.4 \
+    --set protocol.settle_time=0.03 --set checkpoint.interval=0.005 "$@" > "$work/err.txt" 2>&1
   local code=$?
   set -e
   [ "$code" -eq 1 ] || fail "blow-up $name: exit $code, expected 1"

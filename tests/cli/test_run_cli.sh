@@ -12,7 +12,11 @@ failures=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
 # A short run: the quick pile from 22 degrees in short tilts, up to its slide (28-30 degrees).
-short=(--set protocol.tilt_start=22.0 --set protocol.t_max=0.1 --set protocol.post_onset_time=0.02)
+# No arrest test (arrest_speed 0): every quiet tilt runs to t_max = 0.1 s, a time of the
+# roughness grid (observe.sample_interval 0.0125 s), so that its last roughness row is at
+# the state file's time.
+short=(--set protocol.tilt_start=22.0 --set protocol.t_max=0.1 --set protocol.post_onset_time=0.02
+       --set protocol.arrest_speed=0)
 "$bin" run --quiet --out "$work/run" "${short[@]}" > "$work/stdout.txt"
 python3 - "$work/run" <<'PY' || failures=$((failures + 1))
 import csv, json, math, os, sys
@@ -25,6 +29,13 @@ assert s['status'] == 'completed', s['status']
 for key in ('grainpile_version', 'git_revision', 'seed', 'config', 'integrator', 'tilts', 'wall_s'):
     assert key in s, key
 assert s['config']['pile']['layers'] == [40, 39, 40, 39]
+# The box is the longest layer's 40 sigma whatever the spacing (1.02): rows of 39 and 38.
+assert s['box_width_sigma'] == 40.0 and s['layer_grains'] == [39, 38, 39, 38], (s['box_width_sigma'], s['layer_grains'])
+assert s['grains'] == 154
+p = s['settled_pile']
+assert p['grains'] == 154 and p['box_width_sigma'] == 40.0 and p['layers'] == 4, p
+assert 0.5 < p['top_layer_occupancy'] <= 1.0 and 0.75 < p['packing_fraction'] < 0.9069, p
+assert all(isinstance(t['started_from_rest'], bool) and t['start_kinetic_energy_J'] >= 0 for t in s['tilts'])
 assert s['config']['protocol']['tilt_start'] == 22.0
 tilts = rows('tilts.csv')
 assert len(tilts) == len(s['tilts']) >= 1
@@ -65,6 +76,22 @@ assert ws and all(w > 0 for w in ws)
 xyz = open(os.path.join(d, 'snapshots', 'tilt_%06.2f.xyz' % tilt)).read().splitlines()
 assert int(xyz[0]) == s['grains'] and len(xyz) == s['grains'] + 2 and 'Properties=' in xyz[1]
 print('ok: outputs of the short run are consistent')
+PY
+
+# Whether a tilt started from rest: after 0.3 s of settling with drag (the quick preset) the
+# pile is at rest at the first tilt step; after 0.01 s it is still falling.
+for settle in 0.3 0.01; do
+  "$bin" run --quiet --out "$work/rest$settle" --set protocol.settle_time=$settle --set protocol.tilt_start=10 \
+    --set protocol.tilt_max=12 --set protocol.t_max=0.06 > /dev/null
+done
+python3 - "$work/rest0.3" "$work/rest0.01" <<'PY' || fail "started_from_rest"
+import json, sys
+rest, moving = (json.load(open(d + '/summary.json'))['tilts'][0] for d in sys.argv[1:3])
+arrest = 154 * 0.5 * 4.4e-4 * 1e-4 ** 2  # (1/2) sum m v^2 at protocol.arrest_speed, equal grains (no spread)
+assert rest['started_from_rest'] and rest['start_kinetic_energy_J'] < arrest, rest
+assert not moving['started_from_rest'] and moving['start_kinetic_energy_J'] > arrest, moving
+print('ok: started_from_rest %.2e J (settled) and %.2e J (falling), arrest energy %.2e J'
+      % (rest['start_kinetic_energy_J'], moving['start_kinetic_energy_J'], arrest))
 PY
 
 # The same configuration and seed give bitwise the same outputs: every file, summary.json and

@@ -72,9 +72,13 @@ struct ModelParams {
 
 /// The pile's preparation (docs/physics.md "Preparation").
 struct PileParams {
-  /// Grains per mobile layer, from the bottom. Rows alternate full / offset by r.
+  /// Grains per mobile layer, from the bottom, as the perfect lattice (spacing sigma) holds
+  /// them; a wider lattice constant holds as many of them as fit the box.
   std::vector<int> layerCounts = {300, 298, 300, 298};
-  double spacingFactor = 1.0;          ///< lattice spacing / sigma, >= 1
+  /// Box width L / sigma, independent of the spacing and the size spread; 0: the longest layer
+  /// of layerCounts (the paper's row of 300 grains by default). 0 or in [3, 1e6].
+  double boxWidthSigma = 0.0;
+  double spacingFactor = 1.0;          ///< lattice constant a = sigma spacingFactor (1 + sizeSpread), >= 1
   double displacementAmplitude = 0.0;  ///< uniform random displacement per axis, [-a, a] [m]
   double velocityAmplitude = 0.0;      ///< uniform random velocity per axis [m/s]
   double vacancyFraction = 0.0;        ///< fraction of grains removed at random, in [0, 0.5]

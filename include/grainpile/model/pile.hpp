@@ -8,8 +8,12 @@
  * spread. Layer k (k = 0 at the bottom) lies at y_k = y_0 + (sqrt(3)/2) a k, with
  * y_0 = (sqrt(3)/2) sigma for the literal lattice (a = sigma: registered in the base pockets)
  * and y_0 = a + jitter amplitude otherwise (clear of the base, to settle); even layers are
- * full rows at x = (i + 1/2) a, odd layers are offset by a/2: x = (i + 1) a.
- * L = n_max a, n_max the longest layer. The base row
+ * full rows at x = x_0 + (i + 1/2) a, odd layers are offset by a/2: x = x_0 + (i + 1) a.
+ * The box width L is its own input (pile.box_width in sigma; by default n_max sigma, n_max the
+ * longest layer of pile.layers), independent of f and the spread: a full row then holds
+ * n_fit = floor(L / a) grains and an offset row n_fit - 1, layer k holds
+ * min(pile.layers[k], that many), and the rows are centred, x_0 = (L - n_fit a) / 2 (0 for the
+ * literal lattice). The base row
  * sits at x = j sigma, y = 0, j = 0 .. ceil(L / sigma): at f = 1 the bottom layer is
  * registered in its pockets and every 298-row of a 300/298 lattice has one empty pocket at
  * the downslope (x = L) end.
@@ -29,6 +33,8 @@ struct Pile {
   std::vector<double> radius;     ///< per grain [m]
   std::vector<double> mass;       ///< per grain [kg]
   std::vector<int> layer;         ///< lattice layer each grain was built in (0 = bottom)
+  /// Grains each lattice layer holds before vacancies (empty for a pile from a state file).
+  std::vector<int> layerGrains;
   std::vector<double> baseX;      ///< x of the immobile base-row grains (at y = 0) [m]
   State initial;                  ///< positions and velocities as prepared, time 0
   /// True for the literal touching lattice (no spacing, jitter, vacancies or size spread).
@@ -39,7 +45,8 @@ struct Pile {
 /**
  * Builds the lattice, then applies the preparation: vacancies, size spread, random
  * displacements and velocities, all from one generator seeded with pile.seed.
- * @throws ConfigError naming the key when a layer does not fit the box, when the preparation
+ * @throws ConfigError naming the key when a layer of pile.layers does not fit a box of
+ *   pile.box_width (a full row holds at most L / sigma grains, an offset row one less), when the preparation
  *   leaves two grains (or a grain and a wall or the base) overlapping by more than
  *   pile.max_initial_overlap of their contact distance, or when fewer than 3 grains remain
  */

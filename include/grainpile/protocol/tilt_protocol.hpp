@@ -64,6 +64,7 @@
 #include "grainpile/model/pile.hpp"
 #include "grainpile/model/system.hpp"
 #include "grainpile/observe/displacement_observer.hpp"
+#include "grainpile/observe/pile_description.hpp"
 #include "grainpile/observe/roughness_observer.hpp"
 #include "grainpile/observe/surface.hpp"
 #include "grainpile/protocol/events.hpp"
@@ -129,6 +130,11 @@ struct TiltResult {
   std::size_t surfaceGrains = 0, topLayerGrains = 0;
   observe::SurfaceRule surfaceRule = observe::SurfaceRule::Lattice;
   double finalKineticEnergy = 0.0;  ///< [J]
+  /// Kinetic energy at the tilt step [J], and whether the tilt started from rest: below the
+  /// arrest energy (1/2) sum m v_arrest^2 of protocol.arrest_speed, the energy at which a
+  /// tilt counts as arrested (a tilt that follows a capped, still moving one did not).
+  double startKineticEnergy = 0.0;
+  bool startedFromRest = false;
   integrate::IntegratorStats work;  ///< during this tilt
   double wallSeconds = 0.0;
 };
@@ -139,6 +145,7 @@ struct SettleResult {
   double kineticEnergy = 0.0;  ///< at the end [J]
   integrate::IntegratorStats work;
   double wallSeconds = 0.0;
+  observe::PileDescription pile;  ///< the pile at the end of settling
 };
 
 struct RunResult {

@@ -42,7 +42,9 @@ TEST_CASE("Preparation knobs: spacing, vacancies, size spread and jitter are see
   p.seed = 42;
   const model::Pile a = model::buildPile(p, GrainParams{});
   const model::Pile b = model::buildPile(p, GrainParams{});
-  CHECK(a.grainCount() == 59 - 6);
+  // a = 1.155 sigma in a box of 20 sigma: rows of 17 and 16, 50 grains, 5 vacancies.
+  CHECK(a.layerGrains == std::vector<int>{17, 16, 17});
+  CHECK(a.grainCount() == 50 - 5);
   CHECK(a.initial.values == b.initial.values);
   CHECK(a.radius == b.radius);
   for (std::size_t i = 0; i < a.grainCount(); ++i) {
@@ -52,6 +54,52 @@ TEST_CASE("Preparation knobs: spacing, vacancies, size spread and jitter are see
   p.seed = 43;
   const model::Pile c = model::buildPile(p, GrainParams{});
   CHECK(c.initial.values != a.initial.values);
+}
+
+TEST_CASE("The box width is its own input: spacing and size spread do not widen it", "[model]") {
+  const double sigma = 2e-3;
+  PileParams p;
+  p.spacingFactor = 1.1;
+  p.sizeSpread = 0.05;
+  p.displacementAmplitude = 1e-6;
+  const model::Pile pile = model::buildPile(p, GrainParams{});
+  // The paper's 300 sigma, whatever the lattice constant a = 1.155 sigma.
+  CHECK_THAT(pile.boxWidth, WithinRel(300 * sigma, 1e-14));
+  // floor(300 / 1.155) = 259 in a full row, one less offset.
+  CHECK(pile.layerGrains == std::vector<int>{259, 258, 259, 258});
+  CHECK(pile.grainCount() == 1034);
+  // The rows are centred: the gaps to the two walls are equal (up to the jitter).
+  const auto x = pile.initial.posX();
+  double lo = pile.boxWidth, hi = 0.0;
+  for (std::size_t i = 0; i < 259; ++i) {
+    lo = std::min(lo, x[long(i)]);
+    hi = std::max(hi, x[long(i)]);
+  }
+  CHECK_THAT(lo, WithinAbs(pile.boxWidth - hi, 2.1e-6));
+  for (std::size_t i = 0; i < pile.grainCount(); ++i) {
+    CHECK(x[long(i)] >= pile.radius[i]);
+    CHECK(x[long(i)] <= pile.boxWidth - pile.radius[i]);
+  }
+  CHECK_NOTHROW(model::checkOverlaps(pile, 1e-9));
+
+  SECTION("an explicit width, wider than the layers") {
+    PileParams q;
+    q.layerCounts = {100, 99};
+    q.boxWidthSigma = 150;
+    const model::Pile wide = model::buildPile(q, GrainParams{});
+    CHECK_THAT(wide.boxWidth, WithinRel(150 * sigma, 1e-14));
+    CHECK(wide.grainCount() == 199);
+    CHECK(wide.baseX.size() == 151);
+  }
+  SECTION("a layer longer than the box is refused, naming both keys") {
+    PileParams q;
+    q.layerCounts = {20, 19};
+    q.boxWidthSigma = 15;
+    CHECK_THROWS_WITH(model::buildPile(q, GrainParams{}),
+                      Catch::Contains("pile.layers") && Catch::Contains("pile.box_width = 15 sigma holds at most 15"));
+    q.boxWidthSigma = 2;
+    CHECK_THROWS_WITH(model::buildPile(q, GrainParams{}), Catch::Contains("pile.box_width"));
+  }
 }
 
 TEST_CASE("Bad preparations are refused with the key that caused them", "[model]") {
