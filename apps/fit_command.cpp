@@ -45,11 +45,15 @@ Methods:
           summary.json gives it), Poisson-weighted.
   loglog  least squares of ln D on ln s over the non-empty bins.
   mle     continuous maximum likelihood (Clauset, Shalizi & Newman 2009) on the raw
-          samples; s_min by minimum KS distance unless --s-min is given; --bootstrap N
-          resamples for a 95% percentile interval and N synthetic sets for the
-          goodness-of-fit p-value; likelihood-ratio tests against exponential and
-          lognormal in the notes.
-  all     the three (default).
+          samples; s_min by minimum KS distance over every distinct sample (thinned to
+          --max-candidates if given) unless --s-min is given; --bootstrap N resamples for
+          a 95% percentile interval and N synthetic sets for the goodness-of-fit p-value;
+          likelihood-ratio tests against exponential and lognormal in the notes.
+          --discrete: integer samples k >= 1 and the discrete (Hurwitz zeta) likelihood.
+          The headline is tau with its bootstrap interval: the stderr column is the
+          asymptotic error at a fixed s_min, too small when s_min is selected.
+  all     the three (default); each reports its own failure (a histogram too large for
+          the least-squares methods leaves the MLE standing).
   --log-bins M replaces the linear bins by M logarithmic bins per decade starting at the
   smallest sample used (D is then count / bin width).
   The least-squares fits use the bins from the one after the densest bin (D peaks at s0,
@@ -84,6 +88,10 @@ void checkArguments(const FitArguments& args) {
                             "> --s-min (and > 0 m)");
   }
   grainpile::requireParam(args.minTail >= 2, "--min-tail", double(args.minTail), ">= 2");
+  if (args.discrete && args.spread)
+    throw ConfigError("--spread applies to continuous samples (its thresholds and bins are in m), not with --discrete");
+  if (args.discrete && args.logBins)
+    throw ConfigError("--log-bins applies to continuous samples, not with --discrete (the bins are the integers)");
 }
 
 /// The CSV to read and the bin width: a file as given, or a run directory's
@@ -113,6 +121,7 @@ Input locateInput(const FitArguments& args) {
       located.binWidth.source += " (no summary.json)";
     }
   }
+  if (args.discrete) located.binWidth = {1.0, "--discrete: one bin per integer"};
   if (args.binWidth) located.binWidth = {*args.binWidth, "--bin-width"};
   return located;
 }
@@ -137,6 +146,8 @@ void runFit(const FitArguments& args) {
                       " selected samples are below --min-s = " + formatNumber(args.minS) + " m");
   }
 
+  // With --method all each method stands alone: one method's failure (the histogram too,
+  // e.g. more than 1e7 bins for a heavy tail) is its own row and never loses another's result.
   std::optional<ConfigError> firstError;
   auto attempt = [&](const std::string& method, auto&& run) {
     try {
@@ -151,30 +162,43 @@ void runFit(const FitArguments& args) {
     }
   };
   std::optional<analysis::Histogram> histogram;
+  std::optional<ConfigError> histogramError;
   outcome.histogram = args.method == "paper" || args.method == "loglog" || args.method == "all";
   if (outcome.histogram) {
-    if (args.logBins) {
-      const double first = *std::min_element(samples.begin(), samples.end());
-      histogram = analysis::Histogram::logarithmic(samples, first, *args.logBins);
-      outcome.binsText = "logarithmic, " + formatNumber(*args.logBins) + " per decade from " + formatNumber(first) + " m";
-      outcome.binsJson = {{"spacing", "logarithmic"}, {"per_decade", *args.logBins}, {"first_edge_m", first}};
-    } else {
-      histogram = analysis::Histogram::linear(samples, input.binWidth.width);
-      outcome.binsText =
-          "linear, width " + formatNumber(input.binWidth.width) + " m (" + input.binWidth.source + ")";
-      outcome.binsJson = {{"spacing", "linear"}, {"width_m", input.binWidth.width},
-                          {"width_source", input.binWidth.source}};
+    try {
+      if (args.logBins) {
+        const double first = *std::min_element(samples.begin(), samples.end());
+        histogram = analysis::Histogram::logarithmic(samples, first, *args.logBins);
+        outcome.binsText = "logarithmic, " + formatNumber(*args.logBins) + " per decade from " + formatNumber(first) + " m";
+        outcome.binsJson = {{"spacing", "logarithmic"}, {"per_decade", *args.logBins}, {"first_edge_m", first}};
+      } else {
+        histogram = analysis::Histogram::linear(samples, input.binWidth.width);
+        outcome.binsText =
+            "linear, width " + formatNumber(input.binWidth.width) + " m (" + input.binWidth.source + ")";
+        outcome.binsJson = {{"spacing", "linear"}, {"width_m", input.binWidth.width},
+                            {"width_source", input.binWidth.source}};
+      }
+      outcome.range = leastSquaresRange(*histogram, args);
+    } catch (const ConfigError& e) {
+      if (args.method != "all") throw;
+      histogramError = ConfigError(std::string("histogram: ") + e.what());
+      outcome.histogram = false;
+      outcome.binsText = histogramError->what();
+      outcome.binsJson = {{"error", histogramError->what()}};
     }
-    outcome.range = leastSquaresRange(*histogram, args);
   }
+  auto withHistogram = [&](auto&& run) {
+    if (histogramError) throw *histogramError;
+    return run(*histogram);
+  };
   if (args.method == "paper" || args.method == "all") {
-    attempt("paper", [&] { return runPaper(*histogram, outcome.range); });
+    attempt("paper", [&] { return withHistogram([&](const auto& h) { return runPaper(h, outcome.range); }); });
   }
   if (args.method == "loglog" || args.method == "all") {
-    attempt("loglog", [&] { return runLogLog(*histogram, outcome.range); });
+    attempt("loglog", [&] { return withHistogram([&](const auto& h) { return runLogLog(h, outcome.range); }); });
   }
   if (args.method == "mle" || args.method == "all") {
-    attempt("mle", [&] { return runMle(samples, args); });
+    attempt(args.discrete ? "mle-discrete" : "mle", [&] { return runMle(samples, args); });
   }
   if (std::none_of(outcome.rows.begin(), outcome.rows.end(), [](const auto& r) { return r.fitted; })) {
     throw *firstError;
@@ -216,6 +240,11 @@ void addFitCommand(CLI::App& app) {
                   "MLE bootstrap resamples (CI) and synthetic sets (p-value); 0 skips both")
       ->capture_default_str();
   fit->add_option("--seed", args->seed, "seed of the bootstrap draws")->capture_default_str();
+  fit->add_option("--max-candidates", args->maxCandidates,
+                  "most s_min candidates the MLE's KS scan tries, spread evenly; 0 tries every distinct sample")
+      ->capture_default_str();
+  fit->add_flag("--discrete", args->discrete,
+                "integer samples k >= 1 (e.g. counts): the discrete MLE (Hurwitz zeta likelihood), bins of 1");
   fit->add_flag("--json", args->json, "print a JSON document instead of the table");
   fit->add_flag("--spread", args->spread,
                 "also fit under other analysis choices (threshold, s_min rule, binning) and "

@@ -84,12 +84,14 @@ ResultRow runMle(const std::vector<double>& samples, const FitArguments& args) {
   analysis::PowerLawMleOptions options;
   if (args.sMin) options.sMin = *args.sMin;
   options.minTailCount = args.minTail;
+  options.maxCandidates = args.maxCandidates;
+  options.discrete = args.discrete;
   options.bootstrapReplicas = args.bootstrap;
   options.goodnessReplicas = args.bootstrap;
   options.seed = args.seed;
   const analysis::PowerLawMleResult fit = analysis::fitPowerLawMle(samples, options);
   ResultRow row;
-  row.method = "mle";
+  row.method = fit.discrete ? "mle-discrete" : "mle";
   row.n = std::to_string(fit.tailCount) + "/" + std::to_string(fit.sampleCount);
   row.sMin = fit.sMin;
   row.tau = fit.tau;
@@ -122,6 +124,10 @@ ResultRow runMle(const std::vector<double>& samples, const FitArguments& args) {
                  {"sample_count", fit.sampleCount},
                  {"s_min_selected_by_ks", fit.sMinSelected},
                  {"candidates_tried", fit.candidatesTried},
+                 {"discrete", fit.discrete},
+                 {"tau_stderr_note", fit.sMinSelected
+                      ? "asymptotic, conditional on s_min: too small when s_min is selected (use the bootstrap interval)"
+                      : "asymptotic, at the given s_min"},
                  {"tau_finite_size_corrected", fit.tauFiniteSizeCorrected},
                  {"ks_distance", fit.ksDistance},
                  {"bootstrap_replicas", fit.bootstrapReplicas},
@@ -172,6 +178,7 @@ std::vector<SpreadRow> runSpread(const std::vector<double>& selected, const FitA
         analysis::PowerLawMleOptions options;
         options.sMin = rule.sMin;
         options.minTailCount = rule.minTail;
+        options.maxCandidates = args.maxCandidates;
         options.compareAlternatives = false;
         const auto fit = analysis::fitPowerLawMle(samples, options);
         row.n = fit.tailCount;

@@ -25,6 +25,8 @@ struct FitArguments {
   double minS = 2e-6;              ///< [m]
   std::size_t minTail = 10;
   std::size_t bootstrap = 100;
+  std::size_t maxCandidates = 0;  ///< 0: every distinct sample is an s_min candidate
+  bool discrete = false;          ///< integer samples k >= 1: the discrete MLE
   std::uint64_t seed = 1;
   bool json = false;
   bool spread = false;

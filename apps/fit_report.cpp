@@ -107,6 +107,22 @@ void printSpread(const std::vector<SpreadRow>& rows) {
   }
 }
 
+/// The headline: the MLE's tau with its bootstrap interval, or (without a bootstrap) its
+/// asymptotic +-1.96 stderr, marked as such; null when no MLE was fitted.
+json headline(const std::vector<ResultRow>& rows) {
+  for (const auto& row : rows) {
+    if (!row.fitted || row.method.rfind("mle", 0) != 0) continue;
+    const bool bootstrap = !std::isnan(row.ciLow);
+    return {{"method", row.method},
+            {"tau", row.tau},
+            {"low", bootstrap ? row.ciLow : row.tau - 1.96 * row.tauError},
+            {"high", bootstrap ? row.ciHigh : row.tau + 1.96 * row.tauError},
+            {"interval", bootstrap ? "bootstrap 95% percentile interval"
+                                   : "asymptotic tau +- 1.96 stderr (no bootstrap: conditional on s_min)"}};
+  }
+  return nullptr;
+}
+
 }  // namespace
 
 void printJsonReport(const FitOutcome& outcome, const FitArguments& args) {
@@ -140,6 +156,7 @@ void printJsonReport(const FitOutcome& outcome, const FitArguments& args) {
     }
     out["results"].push_back(r);
   }
+  out["headline"] = headline(outcome.rows);
   if (args.spread) out["spread"] = spreadJson(outcome.spread);
   std::cout << out.dump(2) << "\n";
 }
@@ -156,6 +173,11 @@ void printTextReport(const FitOutcome& outcome, const FitArguments& args) {
               << ", " << formatNumber(outcome.range.sMax, 4) << "] m\n";
   }
   printTable(outcome.rows);
+  if (const json h = headline(outcome.rows); !h.is_null()) {
+    std::cout << "headline: tau = " << formatNumber(h["tau"].get<double>(), 4) << ", "
+              << h["interval"].get<std::string>() << " [" << formatNumber(h["low"].get<double>(), 4) << ", "
+              << formatNumber(h["high"].get<double>(), 4) << "] (" << h["method"].get<std::string>() << ")\n";
+  }
   if (args.spread) printSpread(outcome.spread);
 }
 

@@ -5,7 +5,7 @@ add_library(grainpile_validation_support STATIC validation_support.cpp gsl_refer
 target_link_libraries(grainpile_validation_support PUBLIC grainpile PRIVATE GSL::gsl)
 target_include_directories(grainpile_validation_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
-set(GRAINPILE_VALIDATION_CASES reference_crosscheck work_precision energy_drift model_b_damping)
+set(GRAINPILE_VALIDATION_CASES reference_crosscheck work_precision energy_drift model_b_damping fit_coverage)
 
 foreach(case IN LISTS GRAINPILE_VALIDATION_CASES)
   add_executable(${case} ${case}.cpp)

@@ -15,7 +15,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 out=$here/results
 mkdir -p "$out"
 
-cases="energy_drift model_b_damping reference_crosscheck work_precision"
+cases="energy_drift model_b_damping reference_crosscheck work_precision fit_coverage"
 # shellcheck disable=SC2086
 cmake --build "$build" -j"${JOBS:-1}" --target $cases || exit 1
 

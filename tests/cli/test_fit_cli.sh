@@ -114,6 +114,56 @@ in_range=$(json_field "$work/spread.json" \
 [[ $in_range == 1 ]] && echo "ok: --spread range holds the headline tau" ||
   fail "--spread range does not hold the headline tau"
 
+# 3b. A heavy tail (tau = 1.5, n = 5000, s from 1e-3 m): its linear histogram of 1.6e-3 m bins
+#     would pass 1e7 bins. --method all still gives the MLE (and the headline), and the
+#     least-squares rows say why they are missing.
+powerlaw 41 1.5 5000 >"$work/heavy.txt"
+"$bin" fit "$work/heavy.txt" --method all --bootstrap 20 --json >"$work/heavy.json" ||
+  fail "--method all on a tau = 1.5 sample: exit $?"
+expect_close "tau (tau = 1.5, n = 5000, method all)" "$(mle_tau "$work/heavy.json")" 1.5 0.05
+json_field "$work/heavy.json" "[r for r in d['results'] if r['method'] == 'paper'][0]['error']" | grep -q "histogram" &&
+  echo "ok: paper row: not fitted, histogram named" || fail "paper row of the heavy sample: $(cat "$work/heavy.json")"
+json_field "$work/heavy.json" "(d['headline']['interval'], d['headline']['low'] < d['headline']['tau'] < d['headline']['high'])" |
+  grep -q "bootstrap 95% percentile interval', True" && echo "ok: headline is the bootstrap interval" ||
+  fail "headline: $(json_field "$work/heavy.json" "d['headline']")"
+"$bin" fit "$work/heavy.txt" --method all --bootstrap 20 | grep -q "^headline: tau = " &&
+  echo "ok: text headline printed" || fail "no text headline"
+
+# 3c. The s_min scan tries every distinct sample (2990 candidates for 3000 samples and a
+#     tail of at least 10) unless --max-candidates thins it.
+tried=$(json_field "$work/headed.json" "[r for r in d['results'] if r['method'] == 'mle'][0]['details']['candidates_tried']")
+[[ $tried == 2991 ]] && echo "ok: exact scan, $tried candidates" || fail "candidates tried $tried, expected 2991"
+"$bin" fit "$work/headed.csv" --method mle --bootstrap 0 --max-candidates 50 --json >"$work/thin.json"
+tried=$(json_field "$work/thin.json" "d['results'][0]['details']['candidates_tried']")
+[[ $tried == 50 ]] && echo "ok: --max-candidates 50" || fail "--max-candidates 50 tried $tried"
+
+# 3d. --discrete: integer samples from a zeta law, tau = 2.5, k >= 1 (Devroye's rejection
+#     method), the discrete likelihood; a non-integer sample is refused.
+python3 - >"$work/counts.txt" <<'PY'
+import random
+rng, tau = random.Random(51), 2.5
+b = 2.0 ** (tau - 1.0)
+n = 0
+while n < 3000:
+    u, v = 1.0 - rng.random(), rng.random()
+    x = int(u ** (-1.0 / (tau - 1.0)))
+    t = (1.0 + 1.0 / x) ** (tau - 1.0)
+    if v * x * (t - 1.0) / (b - 1.0) <= t / b:
+        print(x)
+        n += 1
+PY
+"$bin" fit "$work/counts.txt" --discrete --method all --bootstrap 10 --s-min 1 --json >"$work/counts.json" ||
+  fail "--discrete: exit $?"
+expect_close "tau (discrete, tau = 2.5, n = 3000)" \
+  "$(json_field "$work/counts.json" "[r for r in d['results'] if r['method'] == 'mle-discrete'][0]['tau']")" 2.5 0.1
+json_field "$work/counts.json" "d['bins']['width_m']" | grep -qx "1.0" && echo "ok: --discrete bins of 1" ||
+  fail "--discrete bins: $(json_field "$work/counts.json" "d['bins']")"
+printf "1\n2\n2.5\n" >"$work/frac.txt"
+expect_error "--discrete below 1" 2 "discrete power-law samples must be >= 1" -- fit "$work/plain.txt" --discrete --method mle
+expect_error "--discrete on non-integers" 2 "integer" -- fit "$work/frac.txt" --discrete --method mle
+expect_error "--discrete with --spread" 2 "--spread applies to continuous samples" -- \
+  fit "$work/counts.txt" --discrete --spread
+
 # 4. Bad input: exit code 2 and a message naming the problem.
 printf 's\n1e-3\n2e-3\nabc\n' >"$work/text.csv"
 printf 's\n1e-3\n-2e-3\n' >"$work/negative.csv"

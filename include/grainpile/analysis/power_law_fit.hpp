@@ -149,8 +149,11 @@ struct PowerLawMleOptions {
   /// Fewest samples a tail may have, for selection and for the fit (>= 2).
   std::size_t minTailCount = 10;
   /// Most candidate s_min values tried, spread evenly over the sorted distinct samples;
-  /// 0 tries them all. Bounds the cost, O(candidates x n), of each selection.
-  std::size_t maxCandidates = 1000;
+  /// 0 (the default) tries every distinct sample value with a tail of minTailCount, as
+  /// Clauset, Shalizi & Newman's code and the powerlaw package do. A selection costs
+  /// O(candidates x n): about 0.1 s for 5000 distinct samples, and each bootstrap and
+  /// goodness-of-fit replica repeats it.
+  std::size_t maxCandidates = 0;
   /// Upper end of the tau search in the discrete case.
   double tauMax = 20.0;
   /// Bootstrap resamples for the confidence interval; 0 skips it.

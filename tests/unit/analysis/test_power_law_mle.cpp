@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
@@ -195,6 +196,53 @@ TEST_CASE("KS selection finds the s_min of a sample uniform below it and power l
   CHECK(fit.sampleCount == 3000);
   CHECK(fit.tailCount > 1000);
   CHECK(fit.tailCount < 2200);
+}
+
+TEST_CASE("The default s_min scan is exact: every distinct sample, as a brute-force scan finds",
+          "[analysis]") {
+  // 2500 samples (more than the old cap of 1000 candidates): 40 % uniform below 1, a
+  // tau = 2.2 tail above. The brute force here is written out independently: for each
+  // distinct value as s_min, tau = 1 + m / sum ln(s / s_min) and the KS distance of the tail.
+  std::mt19937_64 rng(777);
+  std::vector<double> s = continuousPowerLaw(rng, 2.2, 1.0, 1500);
+  for (int i = 0; i < 1000; ++i) s.push_back(1.0 - uniform01(rng));
+  std::vector<double> sorted = s;
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t n = sorted.size(), minTail = 10;
+  double bestKs = std::numeric_limits<double>::infinity(), bestMin = 0.0, bestTau = 0.0;
+  std::size_t candidates = 0;
+  for (std::size_t start = 0; n - start >= minTail; ++start) {
+    if (start > 0 && sorted[start] == sorted[start - 1]) continue;
+    ++candidates;
+    const double m = double(n - start), xmin = sorted[start];
+    double sumLog = 0.0;
+    for (std::size_t i = start; i < n; ++i) sumLog += std::log(sorted[i] / xmin);
+    const double tau = 1.0 + m / sumLog;
+    double ks = 0.0;
+    for (std::size_t i = start; i < n; ++i) {
+      const double model = 1.0 - std::pow(sorted[i] / xmin, 1.0 - tau);
+      const double k = double(i - start);
+      ks = std::max({ks, (k + 1.0) / m - model, model - k / m});
+    }
+    if (ks < bestKs) {
+      bestKs = ks;
+      bestMin = xmin;
+      bestTau = tau;
+    }
+  }
+  PowerLawMleOptions options;
+  options.compareAlternatives = false;
+  const PowerLawMleResult fit = fitPowerLawMle(s, options);
+  CHECK(candidates > 1000);
+  CHECK(fit.candidatesTried == candidates);
+  CHECK(fit.sMin == bestMin);
+  CHECK_THAT(fit.tau, WithinRel(bestTau, 1e-12));
+  CHECK_THAT(fit.ksDistance, WithinRel(bestKs, 1e-9));
+  // Thinned to 100 candidates it tries 100 and cannot do better than the exact scan.
+  options.maxCandidates = 100;
+  const PowerLawMleResult thinned = fitPowerLawMle(s, options);
+  CHECK(thinned.candidatesTried == 100);
+  CHECK(thinned.ksDistance >= fit.ksDistance);
 }
 
 TEST_CASE("The discrete KS selection finds k_min of a sample flat below it", "[analysis]") {
