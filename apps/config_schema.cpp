@@ -219,8 +219,13 @@ std::vector<KeySpec> buildSchema() {
                      "motion is arrested when KE < (1/2) sum m v^2 at this speed"));
   s.push_back(number("protocol.post_onset_time", FIELD(protocol.postOnsetTime), "s", closed(0, 1e4), "evolution after the layer-sliding onset"));
   s.push_back(number("protocol.check_interval", FIELD(protocol.checkInterval), "s", closed(1e-9, 1e4),
-                     "interval of arrest checks, energy rows and progress; at least 1e-9 s (below any step), and "
+                     "interval of energy rows, progress, blow-up checks and stop requests (observation only: it does "
+                     "not change the trajectory); at least 1e-9 s (below any step), and "
                      "protocol.t_max / protocol.check_interval energy rows per tilt within the run's budget",
+                     "in [1e-09, protocol.t_max] s"));
+  s.push_back(number("protocol.arrest_interval", FIELD(protocol.arrestInterval), "s", closed(1e-9, 1e4),
+                     "interval of the arrest test (kinetic energy below the arrest energy ends a stage); part of the "
+                     "protocol: it decides when a stage ends",
                      "in [1e-09, protocol.t_max] s"));
 
   // [observe]: ObserveParams (observables and the events they define) and the D(s) binning.
@@ -268,12 +273,16 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(number("integrator.fixed_step", FIELD(integrator.arkode.fixedStep), "s", atLeast(0),
                      "ARKODE fixed step without error control (0: adaptive); for convergence studies",
                      "in [0, integrator.max_step] s"));
+  s.push_back(number("integrator.restart_interval", FIELD(integrator.restartInterval), "s", closed(0, 1e4),
+                     "ARKODE: a new integrator every this much simulated time inside a stage (0: only at stage "
+                     "starts); checkpoint.interval > 0 with ARKODE must be a whole multiple of it"));
 
   // [output], [checkpoint]: what the run writes.
   s.push_back(boolean("output.snapshots", FIELD(output.snapshots), "write extended-XYZ snapshots at each tilt's end and at the onset"));
   s.push_back(number("checkpoint.interval", FIELD(protocol.checkpointInterval), "s", closed(0, 1e4),
                      "checkpoints inside a stage every this much simulated time, a whole multiple of protocol.check_interval "
-                     "(0: at the end of settling and of every tilt only)"));
+                     "(0: at the end of settling and of every tilt only); does not change the trajectory (with ARKODE a "
+                     "whole multiple of integrator.restart_interval)"));
   return s;
 }
 

@@ -74,6 +74,8 @@ void OutputSink::log(const std::string& line) {
   log_.flush();
 }
 
+void OutputSink::onMessage(const std::string& line) { log(line); }
+
 void OutputSink::onSettled(const protocol::SettleResult& r, const State& s) {
   std::ostringstream out;
   out << "settled: " << r.duration << " s simulated, arrested " << (r.arrested ? "yes" : "no")

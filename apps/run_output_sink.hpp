@@ -60,6 +60,8 @@ class OutputSink final : public protocol::ProtocolSink {
   void onOnset(double tiltDeg, const State& s) override;
   void onTiltEnd(const protocol::TiltResult& r, const State& s) override;
   void onProgress(double tiltDeg, double t, double duration) override;
+  /// A library message (ARKODE warning): into log.txt, never the terminal.
+  void onMessage(const std::string& line) override;
   /// Flushes and fsyncs the tables, then writes checkpoint.bin (keeping the previous one).
   void onCheckpoint(const protocol::ProtocolState& ps, CheckpointReason reason) override;
   bool stopRequested() override;

@@ -104,8 +104,13 @@ nlohmann::json headerSummary(const RunConfig& config, const model::Pile& pile, c
   summary["checkpoints"] = {{"file", kCheckpoint},
                             {"previous", kPreviousCheckpoint},
                             {"interval_s", config.protocol.checkpointInterval},
-                            {"restart_rule", "a new integrator at the end of settling, at every tilt's start and every "
-                                             "checkpoint.interval inside a stage"}};
+                            {"restart_rule", config.integrator.kind == protocol::IntegratorKind::Arkode
+                                                 ? "a new integrator at the start of settling and of every tilt, and every "
+                                                   "integrator.restart_interval inside a stage; a run resumed from a "
+                                                   "checkpoint inside a stage restarts ARKODE there"
+                                                 : "a new integrator at the start of settling and of every tilt only; a "
+                                                   "checkpoint carries the integrator's step state, so a resumed run "
+                                                   "continues bitwise"}};
   summary["status"] = "running";
   return summary;
 }

@@ -36,6 +36,11 @@ if(TARGET grainpile_app)
     add_test(NAME cli_resume_${method}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_resume_cli.sh $<TARGET_FILE:grainpile_app> ${method})
   endforeach()
+  # Observation is passive: three observation settings, bitwise the same states (issue 15).
+  foreach(method verlet arkode)
+    add_test(NAME cli_passive_${method}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_passive_cli.sh $<TARGET_FILE:grainpile_app> ${method})
+  endforeach()
   add_test(NAME cli_lock
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_lock_cli.sh $<TARGET_FILE:grainpile_app>)
   add_test(NAME cli_interrupt

@@ -81,6 +81,9 @@ struct ArkodeIntegrator::Impl {
   const EventDetector* events = nullptr;
   std::exception_ptr callbackError;
   std::string lastMessage;  ///< last error message ARKODE reported
+  MessageSink messages;     ///< where ARKODE's warnings go (stderr when empty)
+  double landing = std::numeric_limits<double>::quiet_NaN();  ///< landAt(), NaN: none
+  bool landingSet = false;  ///< handed to ARKODE as its stop time since the last (re)start
 
   // The state the last successful advance() left, to recognise a resume.
   bool needsReinit = true;
@@ -158,18 +161,9 @@ struct ArkodeIntegrator::Impl {
     std::fill_n(absoluteTolerances.begin(), p, params.absoluteTolerancePosition);
     std::fill_n(absoluteTolerances.begin() + p, p, params.absoluteToleranceVelocity);
     relativeTolerance = params.relativeTolerance;
-    if (params.projectVectorOps) {
-      // The same weights as ERKStepSVtolerances would give, in one pass (vector_ops.hpp).
-      check(ERKStepWFtolerances(memory, &Impl::errorWeights), "ERKStepWFtolerances", t);
-    } else {
-      VectorPtr atol(N_VNew_Serial(length, context));
-      if (!atol) throw IntegrationError("N_VNew_Serial failed", t);
-      std::copy(absoluteTolerances.begin(), absoluteTolerances.end(),
-                N_VGetArrayPointer(atol.get()));
-      check(ERKStepSVtolerances(memory, params.relativeTolerance, atol.get()),
-            "ERKStepSVtolerances", t);
-    }
-
+    // w_i = 1 / (rtol |y_i| + atol_i) for the grains, 0 for the auxiliary components: what an
+    // observer integrates along (the filtered roughness) never steers the steps.
+    check(ERKStepWFtolerances(memory, &Impl::errorWeights), "ERKStepWFtolerances", t);
     check(ERKStepSetMaxNumSteps(memory, params.maxStepsPerCall), "ERKStepSetMaxNumSteps", t);
     check(ERKStepSetMaxStep(memory, params.maxStep), "ERKStepSetMaxStep", t);
     if (params.fixedStep > 0.0) {
@@ -232,9 +226,11 @@ struct ArkodeIntegrator::Impl {
   // C callbacks: no exception leaves them.
   static int errorWeights(N_Vector y, N_Vector w, void* userData) {
     const auto* self = static_cast<const Impl*>(userData);
-    return detail::errorWeights(self->relativeTolerance, y, self->absoluteTolerances.data(), w)
-               ? 0
-               : -1;
+    if (!detail::errorWeights(self->relativeTolerance, y, self->absoluteTolerances.data(), w))
+      return -1;
+    double* weights = N_VGetArrayPointer(w);
+    std::fill(weights + 4 * self->grainCount, weights + N_VGetLength(w), 0.0);
+    return 0;
   }
 
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* userData) {
@@ -263,7 +259,16 @@ struct ArkodeIntegrator::Impl {
                            void* data) {
     auto* self = static_cast<Impl*>(data);
     if (code == ARK_WARNING) {
-      std::fprintf(stderr, "[%s warning] %s: %s\n", module, function, message);
+      try {
+        const std::string line = std::string(module) + " warning in " + function + ": " + message;
+        if (self->messages) {
+          self->messages(line);
+        } else {
+          std::fprintf(stderr, "[%s]\n", line.c_str());
+        }
+      } catch (...) {
+        // A message that cannot be delivered is dropped; the flags report failures.
+      }
       return;
     }
     try {
@@ -325,6 +330,13 @@ int ArkodeIntegrator::order() const { return impl_->order; }
 
 void ArkodeIntegrator::reset() { impl_->needsReinit = true; }
 
+void ArkodeIntegrator::setMessageSink(MessageSink sink) { impl_->messages = std::move(sink); }
+
+void ArkodeIntegrator::landAt(double t) {
+  impl_->landing = t;
+  impl_->landingSet = false;
+}
+
 IntegratorStats ArkodeIntegrator::stats() const { return impl_->totals; }
 
 std::string ArkodeIntegrator::describe() const {
@@ -384,12 +396,17 @@ AdvanceResult ArkodeIntegrator::advance(const Dynamics& dynamics, State& state, 
     }
   } recorder{im, before, result.work};
 
-  // The stop time lands the last step on tEnd; it cannot lie behind ARKODE's internal time,
-  // and needs none when that time is already past tEnd (output is interpolated).
-  if (tEnd > im.currentTime(state.time)) {
-    im.check(ERKStepSetStopTime(im.memory, tEnd), "ERKStepSetStopTime", state.time);
+  // No stop time: ARKODE steps past the output times and interpolates (ARK_NORMAL), so the
+  // output times (tEnd, samples, stopping roots) do not change its steps. Right after a
+  // (re-)initialisation the first step is taken in ARK_ONE_STEP mode toward state.time +
+  // max_step, so that ARKODE's first-step estimate (bounded by a tenth of the distance to
+  // the output time) does not depend on the first output time either.
+  bool firstStep = fresh && params_.initialStep == 0.0 && params_.fixedStep == 0.0;
+  if (fresh) im.landingSet = false;  // ERKStepReset clears the stop time
+  if (!im.landingSet && im.landing > im.currentTime(state.time)) {
+    im.check(ERKStepSetStopTime(im.memory, im.landing), "ERKStepSetStopTime", state.time);
+    im.landingSet = true;
   }
-
   while (true) {
     while (pending <= state.time) {
       observer->observe(state);
@@ -397,9 +414,10 @@ AdvanceResult ArkodeIntegrator::advance(const Dynamics& dynamics, State& state, 
     }
     if (state.time >= tEnd) break;
 
-    const double tout = std::min(pending, tEnd);
-    if (fresh && tout - state.time < kTooCloseUlps * std::numeric_limits<double>::epsilon() *
-                                          std::max(std::abs(state.time), std::abs(tout))) {
+    const double tout = firstStep ? state.time + params_.maxStep : std::min(pending, tEnd);
+    if (fresh && !firstStep &&
+        tout - state.time < kTooCloseUlps * std::numeric_limits<double>::epsilon() *
+                                std::max(std::abs(state.time), std::abs(tout))) {
       // ARKODE refuses to start toward a tout this close (ARK_TOO_CLOSE): a sample due there
       // is the state itself, and an end this close counts as reached.
       if (tout == pending) {
@@ -413,7 +431,8 @@ AdvanceResult ArkodeIntegrator::advance(const Dynamics& dynamics, State& state, 
     im.evolveStart = state.values;
     const double tStart = state.time;
     double tReturned = tStart;
-    const int flag = ERKStepEvolve(im.memory, tout, im.y, &tReturned, ARK_NORMAL);
+    const int flag =
+        ERKStepEvolve(im.memory, tout, im.y, &tReturned, firstStep ? ARK_ONE_STEP : ARK_NORMAL);
     if (flag < 0) {
       if (flag != ARK_TOO_MUCH_WORK && flag != ARK_TOO_MUCH_ACC) {
         // A failure inside a step returns the stage time with the solution of the last
@@ -432,8 +451,16 @@ AdvanceResult ArkodeIntegrator::advance(const Dynamics& dynamics, State& state, 
       }
       im.check(flag, "ERKStepEvolve", tReturned);
     }
-    state.time = tReturned;
     fresh = false;
+    if (firstStep && flag != ARK_ROOT_RETURN) {
+      // The output stays where it was; the samples and tEnd within the step come from the
+      // dense output of the next calls.
+      firstStep = false;
+      state.values = im.evolveStart;
+      continue;
+    }
+    firstStep = false;
+    state.time = tReturned;
 
     if (flag == ARK_ROOT_RETURN) {
       im.check(ERKStepGetRootInfo(im.memory, im.rootsFound.data()), "ERKStepGetRootInfo",
@@ -455,11 +482,9 @@ AdvanceResult ArkodeIntegrator::advance(const Dynamics& dynamics, State& state, 
     }
   }
 
+  // ARKODE continues from its own step after a stopping root too: the next call looks for
+  // the remaining roots of the same step.
   im.rememberLeft(state, dynamics, events);
-  // After a stopping root ARKODE is re-initialised at it (ERKStepReset): its rootfinding then
-  // treats functions that are exactly zero there as inactive until they leave zero, instead
-  // of failing with ARK_ILL_INPUT ("Root found at and very near t") when one stays zero.
-  if (result.reason == StopReason::Event) im.needsReinit = true;
   return result;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "grainpile/core/error.hpp"
@@ -53,11 +54,13 @@ const char* eventName(TiltEvent event) {
   return "";
 }
 
+double neverZero(double g) { return g == 0.0 ? std::numeric_limits<double>::denorm_min() : g; }
+
 integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered) {
   integrate::EventDetector events;
-  events.add({eventName(TiltEvent::Onset), +1, true, [&onset](double, const double* y) { return onset(y); }});
+  events.add({eventName(TiltEvent::Onset), +1, true, [&onset](double, const double* y) { return neverZero(onset(y)); }});
   events.add({eventName(TiltEvent::RoughnessMinimum), +1, true,
-              [&filtered](double, const double* y) { return filtered.minimumFunction(y); }});
+              [&filtered](double, const double* y) { return neverZero(filtered.minimumFunction(y)); }});
   return events;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <sstream>
 
@@ -49,6 +50,8 @@ State withoutAux(const State& full) {
 }  // namespace
 
 std::unique_ptr<integrate::Integrator> makeIntegrator(const IntegratorParams& params) {
+  requireParam(std::isfinite(params.restartInterval) && params.restartInterval >= 0 && params.restartInterval <= 1e4,
+               "integrator.restart_interval", params.restartInterval, "in [0, 10000] s (0: no restart inside a stage)");
   if (params.kind == IntegratorKind::Verlet)
     return std::make_unique<integrate::VerletIntegrator>(params.verlet);
   return std::make_unique<integrate::ArkodeIntegrator>(params.arkode);
@@ -87,6 +90,8 @@ void ProtocolParams::validate() const {
                postOnsetTime, ">= 0 s");
   requireParam(std::isfinite(checkInterval) && checkInterval > 0 && checkInterval <= tiltDuration,
                "protocol.check_interval", checkInterval, "in (0, protocol.t_max] s");
+  requireParam(std::isfinite(arrestInterval) && arrestInterval > 0 && arrestInterval <= tiltDuration,
+               "protocol.arrest_interval", arrestInterval, "in (0, protocol.t_max] s");
   requireParam(std::isfinite(settleTime) && settleTime >= 0, "protocol.settle_time", settleTime,
                ">= 0 s");
   requireParam(std::isfinite(checkpointInterval) && checkpointInterval >= 0, "checkpoint.interval",
@@ -104,11 +109,6 @@ void ProtocolParams::validate() const {
   }
 }
 
-std::uint64_t ProtocolParams::chunksPerCheckpoint() const {
-  if (!(checkpointInterval > 0)) return 0;
-  return std::uint64_t(std::llround(checkpointInterval / checkInterval));
-}
-
 TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, ProtocolParams protocol,
                            ObserveParams observe, IntegratorParams integrator)
     : modelParams_(model),
@@ -120,6 +120,19 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
   observe_.validate();
   system_ = std::make_unique<model::System>(modelParams_, pile_);
   engine_ = std::make_unique<engine::ForceEngine>(*system_);
+  if (integratorParams_.kind == IntegratorKind::Arkode && protocol_.checkpointInterval > 0) {
+    const double ratio = protocol_.checkpointInterval / integratorParams_.restartInterval;
+    const double whole = std::round(ratio);
+    if (!(integratorParams_.restartInterval > 0 && whole >= 1 && whole < 1e15 && std::abs(ratio - whole) <= 1e-9 * whole)) {
+      std::ostringstream out;
+      out.precision(10);
+      out << "checkpoint.interval = " << protocol_.checkpointInterval << " s with integrator.method = \"arkode\" must be a whole "
+          << "multiple of integrator.restart_interval = " << integratorParams_.restartInterval
+          << " s (> 0): ARKODE cannot save its step state, so a resumed run restarts it at the checkpoint, and an "
+             "uninterrupted run must restart there too";
+      throw ConfigError(out.str());
+    }
+  }
   integrator_ = makeIntegrator(integratorParams_);
   rule_ = observe_.surface.value_or(pile_.perfectLattice ? observe::SurfaceRule::Lattice
                                                          : observe::SurfaceRule::Geometric);
@@ -130,20 +143,64 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
 
 TiltProtocol::~TiltProtocol() = default;
 
-void TiltProtocol::restartIntegrator() { integrator_ = makeIntegrator(integratorParams_); }
+void ProtocolSink::onMessage(const std::string& line) { std::cerr << line << '\n'; }
+
+void TiltProtocol::restartIntegrator() {
+  integrator_ = makeIntegrator(integratorParams_);
+  integrator_->setMessageSink([this](const std::string& line) {
+    if (sink_ != nullptr) sink_->onMessage(line);
+  });
+}
 
 bool TiltProtocol::checkpointInStage(ProtocolState& ps, ProtocolSink& sink, bool stop) {
   ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
+  ps.integrator = integrator_->save(ps.state);
   sink.onCheckpoint(ps, stop ? ProtocolSink::CheckpointReason::Interrupt
                              : ProtocolSink::CheckpointReason::Interval);
-  if (stop) return false;
-  restartIntegrator();
-  return true;
+  ps.integrator = {};
+  return !stop;
 }
 
-bool TiltProtocol::atCheckpointPosition(const ProtocolState& ps, double stageEnd) const {
-  const std::uint64_t every = protocol_.chunksPerCheckpoint();
-  return every > 0 && ps.chunks % every == 0 && ps.state.time < stageEnd;
+namespace {
+/// The k-th time of a cadence [s], +infinity for an interval of 0.
+double cadence(double interval, std::uint64_t k) {
+  return interval > 0 ? double(k) * interval : std::numeric_limits<double>::infinity();
+}
+}  // namespace
+
+double TiltProtocol::nextMark(const ProtocolState& ps, double stageEnd) const {
+  const double restart = integratorParams_.kind == IntegratorKind::Arkode ? integratorParams_.restartInterval : 0.0;
+  return std::min({stageEnd, cadence(protocol_.checkInterval, ps.chunks + 1),
+                   cadence(protocol_.arrestInterval, ps.arrestChecks + 1),
+                   cadence(protocol_.checkpointInterval, ps.checkpoints + 1), cadence(restart, ps.restarts + 1)});
+}
+
+TiltProtocol::Marks TiltProtocol::passMarks(ProtocolState& ps, double stageEnd) const {
+  const double t = ps.state.time;
+  const double restart = integratorParams_.kind == IntegratorKind::Arkode ? integratorParams_.restartInterval : 0.0;
+  const auto pass = [t](double interval, std::uint64_t& count) {
+    if (!(t >= cadence(interval, count + 1))) return false;
+    ++count;
+    return true;
+  };
+  Marks m;
+  m.end = t >= stageEnd;
+  m.check = pass(protocol_.checkInterval, ps.chunks) || m.end;
+  m.arrest = pass(protocol_.arrestInterval, ps.arrestChecks) || m.end;
+  m.checkpoint = pass(protocol_.checkpointInterval, ps.checkpoints) && !m.end;
+  m.restart = pass(restart, ps.restarts) && !m.end;
+  return m;
+}
+
+void TiltProtocol::resetStageCounters(ProtocolState& ps) {
+  ps.chunks = ps.arrestChecks = ps.checkpoints = ps.restarts = 0;
+  ps.integrator = {};
+}
+
+void TiltProtocol::restartIfDue(const Marks& marks, double stageEnd) {
+  if (!marks.restart) return;
+  restartIntegrator();
+  integrator_->landAt(stageEnd);
 }
 
 std::uint64_t TiltProtocol::tiltCount() const {
@@ -197,27 +254,36 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   system_->setDragRate(modelParams_.settlingDragRate);
   integrate::SystemDynamics dynamics(*engine_);
   restartIntegrator();
-  if (ps.chunks == 0) ps.energyBudget = energyBudget(*engine_, ps.state.data(), grainDiameter());
+  const bool resumed = ps.chunks + ps.arrestChecks + ps.checkpoints + ps.restarts > 0;
+  if (resumed) integrator_->restore(ps.integrator, ps.state);
+  ps.integrator = {};
+  integrator_->landAt(protocol_.settleTime);
+  if (!resumed) ps.energyBudget = energyBudget(*engine_, ps.state.data(), grainDiameter());
   const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
   State& state = ps.state;
-  const double dt = protocol_.checkInterval;
   while (state.time < protocol_.settleTime) {
-    const double tNext = std::min(protocol_.settleTime, double(ps.chunks + 1) * dt);
-    ++ps.chunks;
+    const double tNext = nextMark(ps, protocol_.settleTime);
     const auto r = integrator_->advance(dynamics, state, tNext, nullptr, nullptr);
     addWork(result.work, r.work);
-    checkEnergy(state.time, state.data(), ps.energyBudget);
-    result.kineticEnergy = system_->kineticEnergy(state.data());
-    sink.onProgress(protocol_.tiltStartDeg, state.time, protocol_.settleTime);
-    if (result.kineticEnergy < arrestKinetic && state.time >= 2 * dt) {
-      result.arrested = true;
-      break;
+    const Marks marks = passMarks(ps, protocol_.settleTime);
+    bool stop = false;
+    if (marks.check) {
+      checkEnergy(state.time, state.data(), ps.energyBudget);
+      sink.onProgress(protocol_.tiltStartDeg, state.time, protocol_.settleTime);
+      stop = sink.stopRequested();
     }
-    const bool stop = sink.stopRequested();
-    if (stop || atCheckpointPosition(ps, protocol_.settleTime)) {
+    if (marks.arrest) {
+      result.kineticEnergy = system_->kineticEnergy(state.data());
+      if (result.kineticEnergy < arrestKinetic && state.time >= 2 * protocol_.arrestInterval) {
+        result.arrested = true;
+        break;
+      }
+    }
+    if (stop || marks.checkpoint) {
       result.wallSeconds = wallBase + seconds(start);
       if (!checkpointInStage(ps, sink, stop)) return false;
     }
+    restartIfDue(marks, protocol_.settleTime);
   }
   if (protocol_.settleTime == 0) result.arrested = true;
   result.duration = state.time;
@@ -227,7 +293,7 @@ bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
   sink.onSettled(result, state);
   addWork(ps.result.work, result.work);
   ps.stage = tiltCount() == 0 ? Stage::Finished : Stage::BetweenTilts;
-  ps.chunks = 0;
+  resetStageCounters(ps);
   ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
   sink.onCheckpoint(ps, ProtocolSink::CheckpointReason::StageEnd);
   return !sink.stopRequested();
@@ -305,18 +371,27 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
   } else {
     run.displacement.restore(ps.tilt.displacement);
     run.roughness.restore(ps.tilt.roughness);
+    integrator_->restore(ps.integrator, ps.state);
   }
+  ps.integrator = {};
+  integrator_->landAt(ps.tilt.tEnd);
   while (ps.state.time < ps.tilt.tEnd) {
     const integrate::AdvanceResult r = advanceChunk(run, ps);
     handleEvents(run, ps, sink, r.events);
-    if (r.reason == integrate::StopReason::Event) continue;  // resume the same chunk
-    ++ps.chunks;
-    const double kinetic = reportChunk(run, ps, sink);
-    if (tiltArrested(run, ps, kinetic)) {
+    if (r.reason == integrate::StopReason::Event) continue;  // on to the same time
+    const Marks marks = passMarks(ps, ps.tilt.tEnd);
+    if (marks.check) {
+      const double kinetic = reportChunk(run, ps, sink);
+      if (marks.arrest && tiltArrested(run, ps, kinetic)) {
+        ps.tilt.result.arrested = true;
+        break;
+      }
+    } else if (marks.arrest && tiltArrested(run, ps, system_->kineticEnergy(ps.state.data()))) {
       ps.tilt.result.arrested = true;
       break;
     }
-    if (!checkpointIfDue(run, ps, sink)) return false;
+    if (!checkpointIfDue(run, ps, sink, marks)) return false;
+    restartIfDue(marks, ps.tilt.tEnd);
   }
   return finishTilt(run, ps, sink);
 }
@@ -342,7 +417,7 @@ void TiltProtocol::beginTilt(ProtocolState& ps, ProtocolSink& sink, bool fresh) 
   tp.result.surfaceGrains = tp.sets.surface.size();
   tp.result.topLayerGrains = tp.sets.topLayers.size();
   ps.stage = Stage::InTilt;
-  ps.chunks = 0;
+  resetStageCounters(ps);
   sink.onTiltStart(tiltDeg, tp.start, tp.sets);
 }
 
@@ -352,7 +427,7 @@ void TiltProtocol::setTiltReferences(const TiltRun& run, ProtocolState& ps) cons
 }
 
 integrate::AdvanceResult TiltProtocol::advanceChunk(TiltRun& run, ProtocolState& ps) {
-  const double tNext = std::min(ps.tilt.tEnd, double(ps.chunks + 1) * protocol_.checkInterval);
+  const double tNext = nextMark(ps, ps.tilt.tEnd);
   integrate::AdvanceResult r = integrator_->advance(run.dynamics, ps.state, tNext, &run.events, &run.observers);
   addWork(ps.tilt.result.work, r.work);
   return r;
@@ -379,6 +454,7 @@ void TiltProtocol::handleEvents(TiltRun& run, ProtocolState& ps, ProtocolSink& s
         result.onset = true;
         result.onsetTime = e.time;
         ps.tilt.tEnd = std::min(protocol_.tiltDuration, e.time + protocol_.postOnsetTime);
+        integrator_->landAt(ps.tilt.tEnd);
         sink.onDisplacements(run.tiltDeg, e.time, "onset", ps.tilt.sets.surface, run.displacement.current(ps.state));
         sink.onOnset(run.tiltDeg, ps.state);
         break;
@@ -413,9 +489,9 @@ bool TiltProtocol::tiltArrested(const TiltRun& run, const ProtocolState& ps, dou
   return !ps.tilt.result.onset && ps.state.time >= protocol_.minTiltDuration && kinetic < run.arrestKinetic;
 }
 
-bool TiltProtocol::checkpointIfDue(TiltRun& run, ProtocolState& ps, ProtocolSink& sink) {
-  const bool stop = sink.stopRequested();
-  if (!stop && !atCheckpointPosition(ps, ps.tilt.tEnd)) return true;
+bool TiltProtocol::checkpointIfDue(TiltRun& run, ProtocolState& ps, ProtocolSink& sink, const Marks& marks) {
+  const bool stop = marks.check && sink.stopRequested();
+  if (!stop && !marks.checkpoint) return true;
   ps.tilt.displacement = run.displacement.progress();
   ps.tilt.roughness = run.roughness.progress();
   ps.tilt.result.wallSeconds = run.wallBase + seconds(run.start);
@@ -442,7 +518,7 @@ bool TiltProtocol::finishTilt(TiltRun& run, ProtocolState& ps, ProtocolSink& sin
     ps.result.avalancheTime = result.onsetTime;
   }
   ps.stage = result.onset || number >= tiltCount() ? Stage::Finished : Stage::BetweenTilts;
-  ps.chunks = 0;
+  resetStageCounters(ps);
   ps.tilt = TiltProgress{};
   ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
   sink.onCheckpoint(ps, ProtocolSink::CheckpointReason::StageEnd);
@@ -451,6 +527,11 @@ bool TiltProtocol::finishTilt(TiltRun& run, ProtocolState& ps, ProtocolSink& sin
 
 RunResult TiltProtocol::execute(ProtocolState& ps, ProtocolSink& sink) {
   sessionStart_ = std::chrono::steady_clock::now();
+  sink_ = &sink;
+  struct Forget {
+    ProtocolSink*& sink;
+    ~Forget() { sink = nullptr; }
+  } forget{sink_};
   wallBase_ = ps.result.wallSeconds;
   bool going = true;
   if (ps.stage == Stage::Settle) going = settle(ps, sink);

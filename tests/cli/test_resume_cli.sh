@@ -19,11 +19,12 @@ fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.03 --set protocol.tilt_start=26.0
       --set protocol.t_max=0.04 --set protocol.min_time=0.02 --set protocol.post_onset_time=0.01
       --set checkpoint.interval=0.01 --set output.snapshots=true)
+# ARKODE cannot save its step state: it restarts every 10 ms, where its checkpoints lie.
 if [ "$method" = verlet ]; then
   args+=(--set integrator.dt=5e-7)  # long enough in wall time to be caught inside a tilt
 else
   args+=(--set protocol.tilt_start=20.0 --set integrator.method=arkode --set integrator.rtol=1e-5 --set integrator.atol_position=1e-8
-         --set integrator.atol_velocity=1e-5)
+         --set integrator.atol_velocity=1e-5 --set integrator.restart_interval=0.01)
 fi
 
 "$bin" run "${args[@]}" --out "$work/ref" > /dev/null

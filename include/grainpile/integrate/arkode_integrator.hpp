@@ -87,6 +87,9 @@ class ArkodeIntegrator final : public Integrator {
   AdvanceResult advance(const Dynamics& dynamics, State& state, double tEnd,
                         const EventDetector* events, observe::Observer* observer) override;
   void reset() override;
+  void setMessageSink(MessageSink sink) override;
+  /// ARKODE's stop time (ERKStepSetStopTime), set while it lies ahead of ARKODE's own time.
+  void landAt(double t) override;
   IntegratorStats stats() const override;
   std::string describe() const override;
   const ArkodeParams& params() const { return params_; }

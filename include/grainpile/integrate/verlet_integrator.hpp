@@ -13,13 +13,15 @@
  * O(dt^2)) keeps the method second order, but it is no longer symplectic.
  * Auxiliary components are advanced by Heun's method (explicit trapezoid), second order,
  * with one auxRates() call per step.
- * The last step of an advance() is shortened to land exactly on tEnd (a remainder within
- * 1e-9 dt of dt is taken as one full step of dt, so that splitting an advance at times on the
- * step grid reproduces one advance bitwise).
- * Step ends are t_0 + k dt, with t_0 the state.time an advance() starts from.
- * The accelerations of the last step end are kept and reused by the next advance() when it
- * is handed the same state buffer, at the same time, unchanged, with the same Dynamics;
- * otherwise (or after reset()) they are recomputed, one extra force evaluation.
+ * Steps are never shortened: the step ends are t_0 + k dt, with t_0 the time of the state
+ * the integrator started from (a fresh advance(), see Integrator::advance, or reset()). An
+ * advance() steps until its last step ends at or past tEnd and returns the interpolant at
+ * tEnd (or at a stopping event, below); its own step state (the last step end, the step
+ * before it, the accelerations there, the grid index) goes on untouched, and the next
+ * advance() from the returned state continues it. So splitting an advance anywhere, and any
+ * observer or root function, gives bitwise the same steps. save() exports that step state
+ * (the accelerations computed with the predicted velocities included) and restore() takes
+ * it back, so a checkpointed run continues bitwise.
  * Observers and root functions between step ends see the cubic Hermite interpolant of the
  * positions (from x and v at both step ends), with velocities and aux components linear in t.
  * A crossing is located by 10 bisections of the step on that interpolant and a linear
@@ -33,11 +35,11 @@
  * bitwise those of one thread. Every 16384 steps the integrator times 64 steps on two
  * threads and 64 on one (the time between steps) and keeps the faster for the rest of the
  * period: on a virtual machine the second core does not always pay.
- * After an advance() stopped at an event, the functions that stopped it are treated as zero
- * at the start of the next advance() if it resumes from that state, so the same crossing is
- * not reported twice.
+ * A stopping event returns the interpolant at the crossing without moving the step state;
+ * the crossings of the current step that lie later are reported by the next advance().
  */
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -64,6 +66,8 @@ class VerletIntegrator final : public Integrator {
   AdvanceResult advance(const Dynamics& dynamics, State& state, double tEnd,
                         const EventDetector* events, observe::Observer* observer) override;
   void reset() override;
+  IntegratorMemory save(const State& output) const override;
+  void restore(const IntegratorMemory& memory, const State& output) override;
   IntegratorStats stats() const override { return stats_; }
   std::string describe() const override;
   const VerletParams& params() const { return params_; }
@@ -79,36 +83,53 @@ class VerletIntegrator final : public Integrator {
   /// The helper thread, the choice between one and two threads, the parts of the grains.
   struct TwoThreads;
 
-  /// One step of size h ending at tNew; on a throw from the dynamics state is restored.
+  /// Starts afresh from state: the grid anchored at state.time, the accelerations there.
+  void start(const Dynamics& dynamics, const State& state, AdvanceResult& result);
+  /// Sizes the work space for the layout of state.
+  void size(const State& state);
+  /// One step of size h from cur_ to tNew; on a throw from the dynamics cur_ is restored.
   void step(const Dynamics& dynamics, State& state, double h, double tNew);
   /// The drift, the force evaluation and the kick of step() on two threads.
   void stepTwoThreads(const Dynamics& dynamics, State& state, double h, double tNew);
-  /// Fills sample_ with the interpolant at t of the step [tStart, tStart + h] ending in end.
-  void interpolate(const State& end, double tStart, double h, double t);
-  /// Time of the crossing of f inside the step: bisection on the interpolant, then linear
-  /// interpolation of g in the last bracket.
-  double locateCrossing(const EventFunction& f, const State& end, double tStart, double h,
-                        double tEnd, double gStart, double gEnd);
+  /// Fills out (values and time) with the interpolant at t of the last step
+  /// [prevTime_, cur_.time]; the step end itself at t = cur_.time.
+  void interpolate(double t, State& out) const;
+  /// Time of the crossing of f inside the last step: bisection on the interpolant, then
+  /// linear interpolation of g.
+  double locateCrossing(const EventFunction& f, double gStart, double gEnd);
+  /// The crossings of the step just taken into pending_, in time order; g at its end into
+  /// gCur_.
+  void findCrossings(const EventDetector& events);
+  /// Remembers the state an advance() returned, to recognise a continuation.
+  void rememberOutput(const State& state, const Dynamics* dynamics);
 
   VerletParams params_;
   IntegratorStats stats_;
-  // Accelerations and aux rates at the current state, valid when cacheValid_ and the state
-  // handed to advance() is the one left by the previous call (same time, same buffer).
+  // The integrator's own solution (valid when running_): the last step end cur_, the start
+  // of that step in stepStart_ (at prevTime_), the accelerations and aux rates at cur_, and
+  // the grid t_k = anchor_ + k dt with cur_.time = t_index_.
+  bool running_ = false;
+  State cur_;
+  std::vector<double> stepStart_;
+  double prevTime_ = 0.0;
+  double anchor_ = 0.0;
+  std::uint64_t index_ = 0;
   std::vector<double> acc_, auxRate_, scratch_;
-  bool cacheValid_ = false;
-  double cacheTime_ = 0.0;
-  const double* cacheData_ = nullptr;
-  // The state the previous advance() left (valid when haveLeft_), to recognise a resume.
-  bool haveLeft_ = false;
-  std::vector<double> cacheValues_;
-  const Dynamics* cacheDynamics_ = nullptr;
-  // Functions that stopped the previous advance(), zero at a resume from that state.
-  std::vector<std::size_t> firedAtStop_;
-  // Per-step work space, sized once per advance().
-  std::vector<double> stepStart_;  ///< y at the start of the current step
-  std::vector<double> gStart_, gEnd_;
-  std::vector<Crossing> crossings_;
-  State sample_;  ///< interpolated state for observers and root functions
+  // Crossings located in the last step and not reported yet (time order), g at cur_ for the
+  // detector eventsSeen_ (eventsKnown_: gCur_ belongs to it).
+  std::vector<Crossing> pending_;
+  std::vector<double> gCur_, gNew_;
+  const EventDetector* eventsSeen_ = nullptr;
+  bool eventsKnown_ = false;
+  // The state the last advance() returned, to recognise a continuation; after restore() any
+  // Dynamics is accepted once.
+  const double* outData_ = nullptr;
+  double outTime_ = 0.0;
+  std::vector<double> outValues_;
+  const Dynamics* outDynamics_ = nullptr;
+  bool anyDynamics_ = false;
+  std::vector<Crossing> crossings_;  ///< work space of findCrossings
+  mutable State sample_;  ///< interpolated state for observers and root functions
   std::unique_ptr<TwoThreads> threads_;  ///< with threads = 2
 };
 

@@ -3,7 +3,8 @@
  * Checkpoint files: a ProtocolState (tilt_protocol.hpp) with what an application needs to
  * continue its outputs, in a versioned binary file with a checksum.
  *
- * Layout (format 1); integers are little-endian, a double is the u64 of its IEEE-754 bits
+ * Layout (format 2; format 1, without the protocol's cadence counters and the integrator's
+ * memory, is refused); integers are little-endian, a double is the u64 of its IEEE-754 bits
  * (so every value round-trips exactly):
  *   bytes 0-7     magic "GPCHKPT\n"
  *   bytes 8-11    u32 format (kCheckpointFormat)
@@ -17,8 +18,10 @@
  *   u64     FNV-1a 64 of the configuration text
  *   u64     FNV-1a 64 of the pile (pileHash)
  *   u64 count, then per output file: string name, u64 size in bytes at the checkpoint
- *   the ProtocolState: u64 stage, u64 completed tilts, u64 chunks, State, f64 energy
- *     budget, the TiltProgress (State start, u64 vectors surface and top layers, u64 rule,
+ *   the ProtocolState: u64 stage, u64 completed tilts, u64 check times, u64 arrest times,
+ *     u64 checkpoint positions, u64 restart positions (passed in the stage), State, f64
+ *     energy budget, the integrator's memory (u64 vector integers, f64 vector reals;
+ *     Integrator::save, empty for ARKODE and at stage ends), the TiltProgress (State start, u64 vectors surface and top layers, u64 rule,
  *     f64 tEnd, displacement progress: u64 next index, f64 vectors lastX, lastY, path;
  *     roughness progress: u64 next index, u64 stored, f64 vector ring; TiltResult), and the
  *     RunResult (SettleResult, vector of TiltResult, u64 avalanche, f64 tilt, f64 time,
@@ -39,7 +42,7 @@
 
 namespace grainpile::protocol {
 
-inline constexpr std::uint32_t kCheckpointFormat = 1;
+inline constexpr std::uint32_t kCheckpointFormat = 2;
 
 /// Size of an output file when the checkpoint was written.
 struct OutputFileSize {

@@ -16,7 +16,13 @@
  * Eq. 6 from one snapshot of the top three layers (observe/roughness_observer.hpp).
  *
  * Both are watched as named functions of one EventDetector ("onset", "roughness_minimum"),
- * upward crossings, each stopping advance() at its crossing. The protocol tells the events
+ * upward crossings, each stopping advance() at its crossing. The detector reads an exact 0
+ * of either g as the smallest positive double (neverZero), which moves no crossing (an
+ * upward crossing is a change from < 0 to >= 0 either way) but keeps the functions from
+ * being exactly zero: R - z is zero at a tilt's start by z(t0) = R(y(t0)), and near a
+ * crossing it is resolved only to the last bit of R, so it can be 0 at a root and a hundred
+ * ulps of t past it, which ARKODE's rootfinding refuses ("Root found at and very near t")
+ * and, at the start, reports as an inactive root function. The protocol tells the events
  * of an advance() apart by those names (EventRoutes), never by the order of the functions.
  */
 #include <cstddef>
@@ -76,9 +82,13 @@ enum class TiltEvent { Onset, RoughnessMinimum };
 /// The name of the event's function in an EventDetector: "onset", "roughness_minimum".
 const char* eventName(TiltEvent event);
 
+/// g, or the smallest positive double where g is exactly 0 (+0 or -0).
+double neverZero(double g);
+
 /**
- * The detector of a tilt: onset and roughness minimum, upward crossings, each stopping
- * advance(). The functions refer to onset and filtered, which must outlive the detector.
+ * The detector of a tilt: onset and roughness minimum (through neverZero), upward crossings,
+ * each stopping advance(). The functions refer to onset and filtered, which must outlive the
+ * detector.
  */
 integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered);
 

@@ -24,23 +24,29 @@
  *           lowest such minimum in the tilt.
  * The protocol changes the tilt only between calls to Integrator::advance().
  *
- * Time advances in chunks of the check interval: chunk k of a stage (the settling stage or
- * one tilt) ends at k * check_interval (or at the stage's end). Checkpoint positions are
- * machine independent: the end of the settling stage and of every tilt, and, with a
- * checkpoint interval c > 0 (a whole multiple m of the check interval), the end of every
- * m-th chunk inside a stage. At every checkpoint position the protocol exports its complete
- * position as a ProtocolState (ProtocolSink::onCheckpoint) and then continues with a newly
- * constructed integrator, exactly as a run resumed from that ProtocolState does: resume()
- * from the state exported at a position gives bitwise the same outputs as the run that
- * exported it, for either integrator. (A new integrator forgets Verlet's cached
- * accelerations, which were computed with the predicted velocities, and ARKODE's step size,
- * error history and dense output; so the positions change the trajectory slightly, and
- * are defined by the configuration whether or not the checkpoints are written.)
- * A stop requested by the sink (ProtocolSink::stopRequested, asked after every chunk) ends
- * the run at the end of the current chunk with a checkpoint there; a run resumed from it
- * has one restart point more than an uninterrupted run.
- *
- * Blow-up check at the end of every chunk (besides the System's checks on every force
+ * Times within a stage (the settling stage or one tilt) that the protocol acts at, each a
+ * whole multiple of its own interval counted from the stage's start, plus the stage's end:
+ *   check_interval        energies, progress, the blow-up check and stop requests;
+ *   arrest_interval       the arrest test (a protocol setting: it decides when a tilt ends);
+ *   checkpoint.interval   checkpoints inside the stage (0: none);
+ *   ARKODE only, integrator.restart_interval: a new integrator (0: none inside a stage).
+ * The integrator advances from one such time to the next, continuing its own solution
+ * (Integrator::advance): these times, the observers' sample times and the events' stops do
+ * not change its steps. The trajectory depends on the model, the initial state, the
+ * integrator's settings and the arrest interval (and, for ARKODE, the restart interval),
+ * not on check_interval, checkpoint.interval, the sample grids or the filter time.
+ * The integrator restarts (a new one, from the state there) only where the model changes:
+ * at the start of settling and of every tilt (the tilt, the settling drag), and for ARKODE
+ * at the restart positions. A checkpoint at a time inside a stage carries the integrator's
+ * memory (Integrator::save: Verlet's step state and cached accelerations), so resume() from
+ * it continues bitwise as the run that wrote it. ARKODE exports no memory: a run resumed
+ * from a checkpoint inside a stage starts a new ARKODE there; a checkpoint.interval > 0
+ * with ARKODE must therefore be a whole multiple of integrator.restart_interval, so that
+ * every checkpoint lies where an uninterrupted run restarts too. A stop requested by the
+ * sink (ProtocolSink::stopRequested, asked at every check time) ends the run there with a
+ * checkpoint; with ARKODE a run resumed from it has one restart more than an uninterrupted
+ * run (with Verlet none).
+ * Blow-up check at every check time (besides the System's checks on every force
  * evaluation): the kinetic energy may not exceed kEnergyBudgetFactor times the energy budget
  * of the stage, E_b = K_0 + U_0 - U_min: kinetic plus potential energy at the stage's start,
  * above the lowest potential energy any configuration in the box can have (System). Every
@@ -76,6 +82,8 @@ struct IntegratorParams {
   IntegratorKind kind = IntegratorKind::Verlet;
   integrate::VerletParams verlet;
   integrate::ArkodeParams arkode;
+  /// ARKODE: a new integrator every this much simulated time inside a stage [s]; 0: none.
+  double restartInterval = 0.0;
 };
 
 /// Builds the integrator the parameters describe.
@@ -105,14 +113,13 @@ struct ProtocolParams {
   double minTiltDuration = 0.05;  ///< no arrest test before this time in a tilt [s]
   double arrestSpeed = 1e-4;   ///< motion is arrested below KE = (1/2) sum m v_arrest^2 [m/s]
   double postOnsetTime = 0.1;  ///< evolve this long after the onset [s]
-  double checkInterval = 1e-3; ///< arrest checks, energies and progress [s]
+  double checkInterval = 1e-3; ///< energies, progress, blow-up checks, stop requests [s]
+  double arrestInterval = 1e-3;  ///< the arrest test, every this much stage time [s]
   double settleTime = 0.5;     ///< longest settling stage [s], >= 0 (0: no settling)
   /// Checkpoint positions inside a stage every this much simulated time [s]: 0 (stage
   /// ends only) or a whole multiple of checkInterval.
   double checkpointInterval = 0.0;
   void validate() const;
-  /// Chunks between checkpoint positions inside a stage (0: stage ends only).
-  std::uint64_t chunksPerCheckpoint() const;
 };
 
 /// One tilt's outcome.
@@ -177,8 +184,13 @@ struct ProtocolState {
   Stage stage = Stage::Settle;
   /// Tilts finished (BetweenTilts, Finished) or finished before the current one (InTilt).
   std::uint64_t completedTilts = 0;
-  /// Chunks of the check interval completed in the current stage.
+  /// Check times passed in the current stage.
   std::uint64_t chunks = 0;
+  std::uint64_t arrestChecks = 0;  ///< arrest times passed in the current stage
+  std::uint64_t checkpoints = 0;   ///< checkpoint.interval positions passed in the stage
+  std::uint64_t restarts = 0;      ///< ARKODE restart positions passed in the stage
+  /// What the integrator needs to continue from state bitwise (inside a stage; Verlet).
+  integrate::IntegratorMemory integrator;
   /// The state; time within the stage; with the filtered roughness as aux in a tilt.
   State state;
   double energyBudget = 0.0;     ///< E_b of the current stage [J]
@@ -205,6 +217,8 @@ class ProtocolSink {
   virtual void onTiltEnd(const TiltResult&, const State&) {}
   /// Called every check interval: tilt, time in the tilt, the tilt's planned duration.
   virtual void onProgress(double /*tiltDeg*/, double /*t*/, double /*tiltDuration*/) {}
+  /// A message of the integrator's library (ARKODE's warnings), one line; default: stderr.
+  virtual void onMessage(const std::string& line);
   enum class CheckpointReason { StageEnd, Interval, Interrupt };
   /// At every checkpoint position (and where a stop was requested), after every row
   /// before it was delivered.
@@ -242,6 +256,10 @@ class TiltProtocol {
   /// One tilt, from its start or from where ps stands inside it, to its end.
   bool runTilt(ProtocolState& ps, ProtocolSink& sink);
 
+  /// Which of the stage's times (class comment) the state has reached.
+  struct Marks {
+    bool check = false, arrest = false, checkpoint = false, restart = false, end = false;
+  };
   // The steps of runTilt.
   struct TiltRun;  ///< the roughness ODE, events and observers of the tilt in progress
   /// Theta of tilt number (1, 2, ...) [deg].
@@ -251,7 +269,7 @@ class TiltProtocol {
   void beginTilt(ProtocolState& ps, ProtocolSink& sink, bool fresh);
   /// Fresh tilt: the state with z = R(y(t0)) as aux and the tilt's energy budget.
   void setTiltReferences(const TiltRun& run, ProtocolState& ps) const;
-  /// Advances to the end of the current chunk or to the first stopping event before it.
+  /// Advances to the next of the stage's times or to the first stopping event before it.
   integrate::AdvanceResult advanceChunk(TiltRun& run, ProtocolState& ps);
   /// Records the events of one advance, dispatched by name: roughness minima; the first
   /// onset (shortens the tilt to the post-onset time, reported with its displacements).
@@ -259,25 +277,31 @@ class TiltProtocol {
                     const std::vector<integrate::Event>& events);
   /// Hands the sink the observers' rows it has not received yet.
   void deliverRows(TiltRun& run, ProtocolSink& sink) const;
-  /// At a chunk's end: rows, the blow-up check, energies and progress; returns K [J].
+  /// At a check time: rows, the blow-up check, energies and progress; returns K [J].
   double reportChunk(TiltRun& run, const ProtocolState& ps, ProtocolSink& sink) const;
   /// The arrest test: no onset, past the minimum tilt duration, K below the arrest energy.
   bool tiltArrested(const TiltRun& run, const ProtocolState& ps, double kinetic) const;
-  /// At a checkpoint position inside the tilt or on a stop request: the observers' progress
-  /// into ps and the checkpoint; false when the sink asked to stop.
-  bool checkpointIfDue(TiltRun& run, ProtocolState& ps, ProtocolSink& sink);
+  /// At a checkpoint position inside the tilt or on a stop request (asked at check times):
+  /// the observers' progress into ps and the checkpoint; false when the sink asked to stop.
+  bool checkpointIfDue(TiltRun& run, ProtocolState& ps, ProtocolSink& sink, const Marks& marks);
   /// Ends the tilt: last rows and onTiltEnd; the tilt into the run's result, the next stage,
   /// and the stage-end checkpoint. False when the sink asked to stop.
   bool finishTilt(TiltRun& run, ProtocolState& ps, ProtocolSink& sink);
 
   double grainDiameter() const { return 2 * modelParams_.grain.radius; }  ///< sigma [m]
+  /// A new integrator, its messages to the sink of the run in progress.
   void restartIntegrator();
-  /// Writes a checkpoint inside a stage (ps.result's wall time brought up to date first);
-  /// returns false when `stop` (the sink asked to stop), else restarts the integrator there.
+  /// Writes a checkpoint inside a stage, with the integrator's memory (ps.result's wall
+  /// time brought up to date first); returns false when `stop` (the sink asked to stop).
   bool checkpointInStage(ProtocolState& ps, ProtocolSink& sink, bool stop);
-  /// True at the end of every m-th chunk of a stage (m = chunksPerCheckpoint() > 0) that
-  /// ends before stageEnd [s].
-  bool atCheckpointPosition(const ProtocolState& ps, double stageEnd) const;
+  /// The next of the stage's times after ps.state.time, at most stageEnd [s].
+  double nextMark(const ProtocolState& ps, double stageEnd) const;
+  /// The times ps.state.time has reached, their counters in ps advanced past them.
+  Marks passMarks(ProtocolState& ps, double stageEnd) const;
+  /// Zeroes the stage's counters (a new stage).
+  static void resetStageCounters(ProtocolState& ps);
+  /// A new ARKODE at a restart position that is not the stage's end (landing at stageEnd).
+  void restartIfDue(const Marks& marks, double stageEnd);
   std::uint64_t tiltCount() const;
   void checkEnergy(double t, const double* y, double budget) const;
 
@@ -292,6 +316,7 @@ class TiltProtocol {
   observe::SurfaceRule rule_;
   double wallBase_ = 0.0;  ///< wall time of earlier sessions of the run [s]
   std::chrono::steady_clock::time_point sessionStart_;
+  ProtocolSink* sink_ = nullptr;  ///< of the run in progress, for the integrator's messages
 };
 
 }  // namespace grainpile::protocol

@@ -71,6 +71,7 @@ TEST_CASE("ARKODE global error falls monotonically as rtol falls", "[integrate]"
     std::vector<double> errors;
     for (double rtol : {1e-4, 1e-6, 1e-8, 1e-10}) {
       ArkodeIntegrator arkode(accurate(table, rtol));
+      arkode.landAt(tEnd);  // the method's own error at tEnd, not its dense output's
       State s = initial;
       arkode.advance(problem, s, tEnd, nullptr, nullptr);
       REQUIRE(s.time == tEnd);
@@ -271,12 +272,14 @@ TEST_CASE("ARKODE running out of steps throws IntegrationError naming ARK_TOO_MU
     CHECK_THAT(e.what(), Catch::Contains("ARK_TOO_MUCH_WORK"));
     CHECK_THAT(e.what(), Catch::Contains("t = "));
     CHECK(e.time() > 0.0);
-    CHECK(e.time() <= 0.05 + 1e-12);  // 5 steps of at most 0.01 s
+    CHECK(e.time() <= 0.06 + 1e-12);  // 6 steps of at most 0.01 s
     // The state holds ARKODE's last accepted step.
     CHECK(s.time == e.time());
     CHECK(maxError(s, problem.exact(problem.initialState(), s.time)) < 1e-7);
   }
-  CHECK(arkode.stats().steps == 5);
+  // The first step (ARK_ONE_STEP, so that ARKODE's first-step estimate does not depend on
+  // the output time), then the call that runs out after 5.
+  CHECK(arkode.stats().steps == 6);
 }
 
 TEST_CASE("An exception from the dynamics propagates out of ARKODE unchanged", "[integrate]") {

@@ -73,7 +73,9 @@ TEST_CASE("Verlet conserves energy without dissipation, with a second-order erro
     std::vector<double> rms, worst;
     for (double dt : steps) {
       integrate::VerletIntegrator verlet({dt});
-      const EnergyError e = energyError(verlet, p.system, p.pile.initial, 0.05, 1e-4);
+      // Measured every 8e-5 s, on every step grid: Verlet's output between step ends is an
+      // interpolant (linear velocities), whose error is not the scheme's.
+      const EnergyError e = energyError(verlet, p.system, p.pile.initial, 0.05, 8e-5);
       rms.push_back(e.rms);
       worst.push_back(e.worst);
     }

@@ -58,6 +58,11 @@ Checkpoint sample() {
   ps.stage = Stage::InTilt;
   ps.completedTilts = 2;
   ps.chunks = 41;
+  ps.arrestChecks = 40;
+  ps.checkpoints = 4;
+  ps.restarts = 2;
+  ps.integrator.integers = {1, 8200, 0};
+  ps.integrator.reals = {0.0, 0.0164, 0.016402, -0.0, 1e-300};
   ps.state = makeState(5, 1, 1.0);
   ps.state.values[3] = -0.0;
   ps.state.values[4] = std::numeric_limits<double>::denorm_min();
@@ -123,6 +128,11 @@ TEST_CASE("A checkpoint round-trips every field bit for bit", "[protocol]") {
   REQUIRE(p.stage == Stage::InTilt);
   REQUIRE(p.completedTilts == 2);
   REQUIRE(p.chunks == 41);
+  REQUIRE(p.arrestChecks == 40);
+  REQUIRE(p.checkpoints == 4);
+  REQUIRE(p.restarts == 2);
+  REQUIRE(p.integrator.integers == c.protocol.integrator.integers);
+  requireSameBits(p.integrator.reals, c.protocol.integrator.reals);
   REQUIRE(p.state.grainCount == 5);
   REQUIRE(p.state.auxCount == 1);
   REQUIRE(p.state.time == c.protocol.state.time);
@@ -167,8 +177,8 @@ TEST_CASE("A checkpoint with a wrong checksum, a cut or another format is refuse
   }
   SECTION("another format number") {
     std::string bad = bytes;
-    bad[8] = 2;
-    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 2; this grainpile reads format 1"));
+    bad[8] = 1;
+    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 1; this grainpile reads format 2"));
   }
   SECTION("a configuration that does not match its hash, with a valid CRC") {
     std::string bad = bytes;

@@ -96,6 +96,7 @@ struct Setup {
     integrator.kind = kind;
     integrator.verlet.timeStep = 5e-6;
     integrator.arkode.relativeTolerance = 1e-4;
+    integrator.restartInterval = 0.005;  // ARKODE: its checkpoints lie on its restarts
   }
   TiltProtocol make() const { return TiltProtocol(model, pile, protocol, observe, integrator); }
 };
@@ -162,6 +163,14 @@ TEST_CASE("A stop request ends the run at the next chunk with a checkpoint that 
   REQUIRE_FALSE(done.interrupted);
   REQUIRE(done.tilts.size() >= 1);
   REQUIRE(rest.checkpoints.back().first.stage == Stage::Finished);
+  // Verlet's checkpoint carries its step state: the interrupted and resumed run delivers
+  // bitwise what an uninterrupted one does.
+  Recorder whole;
+  setup.make().run(whole);
+  const std::size_t count = first.checkpoints.back().second;
+  REQUIRE(first.rows.size() == count);
+  REQUIRE(rest.rows.size() == whole.rows.size() - count);
+  for (std::size_t r = 0; r < rest.rows.size(); ++r) REQUIRE(rest.rows[r] == whole.rows[count + r]);
 }
 
 TEST_CASE("Resuming refuses a state that does not fit the pile", "[protocol]") {
@@ -180,7 +189,21 @@ TEST_CASE("Checkpoint intervals must be whole multiples of the check interval", 
   REQUIRE_THROWS_WITH(p.validate(), Catch::Contains("checkpoint.interval must be >= 0 s"));
   p.checkpointInterval = 0.05;
   REQUIRE_NOTHROW(p.validate());
-  REQUIRE(p.chunksPerCheckpoint() == 50);
+}
+
+TEST_CASE("ARKODE checkpoints inside a stage must lie on its restart positions", "[protocol]") {
+  Setup setup(IntegratorKind::Arkode);
+  for (double restart : {0.0, 0.002}) {
+    CAPTURE(restart);
+    setup.integrator.restartInterval = restart;
+    REQUIRE_THROWS_WITH(setup.make(), Catch::Contains("checkpoint.interval = 0.005 s with integrator.method = \"arkode\" must be a whole "
+                                                      "multiple of integrator.restart_interval"));
+  }
+  setup.integrator.restartInterval = 0.0025;
+  REQUIRE_NOTHROW(setup.make());
+  setup.integrator.kind = IntegratorKind::Verlet;  // Verlet saves its step state: no restarts needed
+  setup.integrator.restartInterval = 0.0;
+  REQUIRE_NOTHROW(setup.make());
 }
 
 TEST_CASE("Kinetic energy beyond ten times the energy budget stops the run naming the fastest grain", "[protocol]") {
