@@ -26,20 +26,28 @@
  * The integrator wraps State::values with N_VMake_Serial (no copy). A different State object
  * or buffer, a state whose time or values were changed since the last advance(), a different
  * Dynamics or EventDetector (or one with a different number of functions), a failed previous
- * advance(), a previous advance() that stopped at an event (a root function that stays
- * exactly zero past its root would otherwise fail with ARK_ILL_INPUT), or a reset() makes
- * the next advance() re-initialise ARKODE at the given state
+ * advance() or a reset() makes the next advance() re-initialise ARKODE at the given state
  * (ERKStepReset; a new ERKStep memory when the size or layout changes). Otherwise ARKODE
- * continues from its own internal step, which may lie past state.time (dense output).
+ * continues from its own internal step, which may lie past state.time, also after a root
+ * return (it looks for the step's remaining roots).
+ * Output is interpolated: ARK_NORMAL toward each sample time and tEnd, with no stop time, so
+ * the output times do not change the steps. After a (re-)initialisation the first step is
+ * taken in ARK_ONE_STEP mode toward state.time + maxStep (ARKODE bounds its first-step
+ * estimate by a tenth of the distance to the output time it is given). landAt(t) sets t as
+ * ARKODE's stop time, for a known end (a stage's); ERKStepReset clears it and the next
+ * advance() sets it again while it lies ahead.
  * ERKStepReset starts from the last step size rather than estimating a first step afresh;
  * the error test rejects it if it is too large for the new state.
  * ARKODE cannot start (ARK_TOO_CLOSE) toward an output time within a few ulps of the start:
- * right after a (re-)initialisation an observer sample due within 4 ulps of state.time is
- * taken from the given state, and a tEnd that close counts as reached (state.time = tEnd).
- * Each advance() sets tEnd as ARKODE's stop time, so the step that would pass tEnd is
- * shortened to land on it; splitting an advance therefore changes the steps slightly.
- * With fixedStep > 0 the error control is off and every step has that size, except the one
- * cut short to land on tEnd; that mode exists to measure the order of a table.
+ * with initialStep or fixedStep set (no one-step start), right after a (re-)initialisation
+ * an observer sample due within 4 ulps of state.time is taken from the given state, and a
+ * tEnd that close counts as reached (state.time = tEnd).
+ * The error weights are w_i = 1 / (rtol |y_i| + atol_i) for positions and velocities and 0
+ * for the auxiliary components: what is integrated along for observation (the filtered
+ * roughness) never steers the steps. ARKODE's warnings go to the MessageSink
+ * (setMessageSink), to stderr until one is set.
+ * With fixedStep > 0 the error control is off and every step has that size (except one cut
+ * short by a landAt() time); that mode exists to measure the order of a table.
  */
 #include <memory>
 #include <string>
@@ -54,7 +62,8 @@ struct ArkodeParams {
   double relativeTolerance = 1e-6;             ///< rtol, in (0, 1)
   double absoluteTolerancePosition = 1e-9;     ///< atol for positions [m], > 0
   double absoluteToleranceVelocity = 1e-6;     ///< atol for velocities [m/s], > 0
-  double absoluteToleranceAux = 1e-9;          ///< atol for auxiliary components, > 0
+  double absoluteToleranceAux = 1e-9;          ///< atol for auxiliary components, > 0 (their
+                                               ///< error weight is 0: it enters no test)
   double maxStep = 1e-4;         ///< cap on the step [s], > 0 (0.1 x shortest contact time)
   double initialStep = 0.0;      ///< first step [s]; 0 lets ARKODE estimate it
   long maxStepsPerCall = 100000000;  ///< ARKODE's mxstep per ERKStepEvolve call, > 0
@@ -62,10 +71,10 @@ struct ArkodeParams {
   double fixedStep = 0.0;
   /// Vector operations (linear sums and combinations, weights, norms) compiled with the
   /// project's flags (true) or SUNDIALS' own serial ones (false; Debian builds them without
-  /// optimisation, several force evaluations' worth per step; also ARKODE's own error
-  /// weights instead of the one-pass ones). Element-wise operations round the same; the
+  /// optimisation, several force evaluations' worth per step). Element-wise operations round the same; the
   /// project's norms differ from the stock ones in the last bits (partial sums), so
-  /// adaptive runs agree with stock ones to the tolerance, fixed-step runs bitwise.
+  /// adaptive runs agree with stock ones to the tolerance, fixed-step runs bitwise. The error
+  /// weights are the project's either way (zero for auxiliary components).
   bool projectVectorOps = true;
 };
 
