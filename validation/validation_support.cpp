@@ -98,6 +98,9 @@ RunOutcome run(integrate::Integrator& integrator, const model::System& system,
   RunOutcome out;
   out.final = initial;
   const Stopwatch watch;
+  // The error is measured at tEnd: ARKODE lands its last step there rather than handing
+  // out its dense output (Integrator::landAt); Verlet interpolates either way.
+  integrator.landAt(tEnd);
   try {
     integrator.advance(dynamics, out.final, tEnd, nullptr, observer);
   } catch (const Error& e) {

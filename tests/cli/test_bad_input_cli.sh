@@ -144,8 +144,10 @@ PY
 }
 if [ "$part" = blowup ] || [ "$part" = all ]; then
   blowup energy "kinetic energy .* exceeds the limit" --set model.type=B --set integrator.dt=1e-3 --set checkpoint.interval=0.002
-  blowup box "grain left the box" --set integrator.dt=3e-4
-  blowup box-threads "grain left the box" --set integrator.dt=3e-4 --set integrator.threads=2 --set pile.order=x
+  # dt = 2.5e-4 s on a step grid that chunk ends no longer shorten (issue 15): a grain leaves
+  # the box at 5.5 ms, after the checkpoint at 5 ms (3e-4 s now blows up before it).
+  blowup box "grain left the box" --set integrator.dt=2.5e-4
+  blowup box-threads "grain left the box" --set integrator.dt=2.5e-4 --set integrator.threads=2 --set pile.order=x
 fi
 
 if [ "$failures" -ne 0 ]; then

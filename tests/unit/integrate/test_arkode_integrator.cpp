@@ -366,3 +366,44 @@ TEST_CASE("ARKODE rejects every out-of-range parameter, naming it", "[integrate]
   CHECK_THROWS_WITH(ArkodeIntegrator(p), Catch::Contains("ARKODE_DORMAND_PRINCE_7_4_5") &&
                                              Catch::Contains("ARKODE_VERNER_8_5_6"));
 }
+
+TEST_CASE("ARKODE's steps do not depend on output times, observers or stopping events",
+          "[integrate]") {
+  const Oscillators problem = testing::circularOrbit();
+  const ArkodeParams p = accurate("DORMAND_PRINCE_7_4_5", 1e-7);
+  ArkodeIntegrator whole(p);
+  State one = testing::circularStart();
+  whole.advance(problem, one, 2.0, nullptr, nullptr);
+
+  // The same span in uneven pieces, with a stopping event (x falls through 0 twice a turn)
+  // and an observer sampling every 0.013 s.
+  testing::GridObserver grid(0.013, [](const State& y) { return y.values[0]; });
+  EventDetector events;
+  events.add({"x falls through 0", -1, true, [](double, const double* y) { return y[0]; }});
+  ArkodeIntegrator split(p);
+  State parts = testing::circularStart();
+  std::size_t stops = 0;
+  for (double t : {0.1, 0.37, 0.3701, 1.0, 1.61, 2.0}) {
+    while (split.advance(problem, parts, t, &events, &grid).reason == StopReason::Event) ++stops;
+  }
+  CHECK(stops == 2);
+  CHECK(grid.times.size() == 154);  // from t = 0
+  CHECK(grid.times.back() == 153 * 0.013);
+  CHECK(parts.time == one.time);
+  CHECK(parts.values == one.values);  // bitwise: the same steps, the same dense output
+  CHECK(split.stats().steps == whole.stats().steps);
+  CHECK(split.stats().rejectedSteps == whole.stats().rejectedSteps);
+}
+
+TEST_CASE("ARKODE's warnings go to the message sink, not to stderr", "[integrate]") {
+  const Oscillators problem = testing::circularOrbit();
+  EventDetector events;
+  events.add({"always zero", 0, false, [](double, const double*) { return 0.0; }});
+  ArkodeIntegrator arkode(accurate("DORMAND_PRINCE_7_4_5", 1e-6));
+  std::vector<std::string> lines;
+  arkode.setMessageSink([&lines](const std::string& line) { lines.push_back(line); });
+  State s = testing::circularStart();
+  arkode.advance(problem, s, 0.5, &events, nullptr);
+  REQUIRE(lines.size() == 1);
+  CHECK_THAT(lines[0], Catch::Contains("ARKODE warning") && Catch::Contains("identically 0"));
+}

@@ -144,16 +144,69 @@ TEST_CASE("Velocity Verlet split into several advances on the step grid matches 
   }
 }
 
-TEST_CASE("Velocity Verlet shortens the last step to land on tEnd", "[integrate]") {
+TEST_CASE("Velocity Verlet steps past tEnd and returns the interpolant there", "[integrate]") {
   const Oscillators problem = testing::undampedOscillators(false);
   VerletIntegrator verlet({0.01});
   State s = problem.initialState();
   const AdvanceResult r = verlet.advance(problem, s, 0.125, nullptr, nullptr);
   CHECK(s.time == 0.125);
-  CHECK(r.work.steps == 13);  // 12 full steps and one of 0.005 s
+  CHECK(r.work.steps == 13);  // 13 full steps, to 0.13 s
   CHECK(r.reason == StopReason::ReachedEnd);
-  // The result is still within the O(dt^2) global error of the exact solution.
+  // The interpolant is within the O(dt^2) global error of the exact solution.
   CHECK(maxError(s, problem.exact(problem.initialState(), 0.125)) < 1e-4);
+  // Continuing takes no step until the last one is used up, then continues the grid.
+  CHECK(verlet.advance(problem, s, 0.13, nullptr, nullptr).work.steps == 0);
+  VerletIntegrator whole({0.01});
+  State one = problem.initialState();
+  whole.advance(problem, one, 0.13, nullptr, nullptr);
+  CHECK(s.values == one.values);  // the step end itself, bitwise
+}
+
+TEST_CASE("Velocity Verlet split anywhere, with stops and samples, matches one advance bitwise",
+          "[integrate]") {
+  const Oscillators problem = testing::dampedOscillators(true);
+  const double dt = 1.0 / 300.0;
+  VerletIntegrator whole({dt});
+  State one = problem.initialState();
+  whole.advance(problem, one, 1.0, nullptr, nullptr);
+
+  testing::GridObserver grid(0.0071, [](const State& y) { return y.values[0]; });
+  EventDetector events;
+  events.add({"x_0 falls through 0", -1, true, [](double, const double* y) { return y[0]; }});
+  VerletIntegrator split({dt});
+  State parts = problem.initialState();
+  std::size_t stops = 0;
+  for (double t : {0.0123, 0.25, 0.2501, 0.777, 1.0}) {
+    while (split.advance(problem, parts, t, &events, &grid).reason == StopReason::Event) ++stops;
+  }
+  CHECK(stops >= 1);
+  CHECK(grid.times.size() == 141);  // from t = 0
+  CHECK(grid.times.back() == 140 * 0.0071);
+  CHECK(parts.time == one.time);
+  CHECK(parts.values == one.values);
+  CHECK(split.stats().steps == whole.stats().steps);
+  CHECK(split.stats().rhsEvaluations == whole.stats().rhsEvaluations);
+}
+
+TEST_CASE("A restored Verlet continues bitwise as the one that saved", "[integrate]") {
+  const Oscillators problem = testing::dampedOscillators(true);
+  const double dt = 1.0 / 300.0;
+  VerletIntegrator whole({dt});
+  State one = problem.initialState();
+  whole.advance(problem, one, 0.4321, nullptr, nullptr);
+  const IntegratorMemory memory = whole.save(one);
+  REQUIRE_FALSE(memory.empty());
+  State copy = one;  // another object, as a resumed run has
+  whole.advance(problem, one, 1.0, nullptr, nullptr);
+
+  VerletIntegrator restored({dt});
+  restored.restore(memory, copy);
+  const AdvanceResult r = restored.advance(problem, copy, 1.0, nullptr, nullptr);
+  CHECK(r.work.rhsEvaluations == r.work.steps);  // the cached accelerations, no fresh start
+  CHECK(copy.values == one.values);
+  // A memory that does not fit is refused.
+  State other(3, 0);
+  CHECK_THROWS_AS(restored.restore(memory, other), ConfigError);
 }
 
 TEST_CASE("Velocity Verlet reuses its cached accelerations only for the state it left",
