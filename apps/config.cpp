@@ -262,7 +262,7 @@ class Reader {
           if (!spec.range.containsInteger(*x)) throw outOfRange(std::to_string(*x));
           out.push_back(int(*x));
         }
-        if (out.empty()) throw outOfRange("[]");
+        if (out.empty() && !spec.emptyListAllowed) throw outOfRange("[]");
         return out;
       }
     }

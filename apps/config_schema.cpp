@@ -162,7 +162,11 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(number("model.gravity", FIELD(model.gravity), "m/s^2", closed(0, 1000),
                      "g; up to 100 times Earth's (a centrifuge)"));
   s.push_back(number("model.eta", FIELD(model.wallEta), "", closed(0, 1),
-                     "fraction of the normal kinetic energy lost in a side-wall collision"));
+                     "fraction of the normal kinetic energy lost in a side-wall collision (> 0: the wall's elastic force times the eta "
+                     "switch, for either model; 0: a mirror grain with the full pair law, model B's dashpot included)"));
+  s.push_back(number("model.wall_switch_speed", FIELD(model.wallSwitchSpeed), "m/s", closed(0, 1000),
+                     "speed away from the wall over which the wall force's factor turns from 1 to 1 - eta (C2 ramp; the default "
+                     "keeps 1 - eta within 1e-3 at v = sqrt(g sigma) for any eta); 0: the literal switch at v_n = 0"));
   s.push_back(onlyFor(A, number("model.epsilon", FIELD(model.exp6.epsilon), "J", closed(1e-30, 1e9),
                                     "model A: exp-6 energy scale eps (of the order of m g sigma and above: 1e-30 J is below a micron grain's, 1e9 J above a boulder's)")));
   s.push_back(onlyFor(A, number("model.alpha", FIELD(model.exp6.alpha), "", leftOpen(6, 1000),
@@ -172,7 +176,7 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(onlyFor(B, number("model.restitution", FIELD(model.hertz.restitution), "", leftOpen(0, 1),
                                 "model B: restitution e of a head-on collision at the reference speed (1: no damping)")));
   s.push_back(onlyFor(B, number("model.reference_speed", FIELD(model.hertz.referenceSpeed), "m/s", closed(0, 1000),
-                                "model B: relative normal speed of the calibration collision; 0 means sqrt(g sigma)")));
+                                "model B: relative normal speed of the calibration collision; 0 means sqrt(g sigma), which needs model.gravity > 0")));
   s.push_back(onlyFor(B, boolean("model.tsuji", FIELD(model.hertz.tsujiDamping),
                                  "model B: Tsuji-type damping ~ delta^(1/4) (e independent of speed, force continuous at contact)")));
   s.push_back(number("model.settling_drag_rate", FIELD(model.settlingDragRate), "1/s", closed(0, 1e6),
@@ -245,6 +249,24 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(number("observe.onset_distance", FIELD(observe.onsetDistance), "sigma", leftOpen(0, 1e6), "onset: downslope displacement to pass"));
   s.push_back(number("observe.onset_quantile", FIELD(observe.onsetQuantile), "", open(0, 1),
                      "onset: fraction of surface grains that must pass it (0.5: the median)"));
+  {
+    KeySpec k;  // a list of grain indices (std::size_t), empty allowed
+    k.key = "observe.trajectory";
+    k.type = KeyType::IntList;
+    k.range = integers(0, 100000);
+    k.rangeNote = "each in [0, number of grains - 1]";
+    k.help = "grains whose x, y, vx, vy are written to trajectory.csv in every tilt, by index (the rows of the "
+             "state file or state_initial.csv, from 0); [] (default): none";
+    k.emptyListAllowed = true;
+    k.get = [](const RunConfig& c) { return json(c.observe.trajectoryGrains); };
+    k.set = [](RunConfig& c, const json& v) {
+      const auto ids = v.get<std::vector<std::int64_t>>();
+      c.observe.trajectoryGrains.assign(ids.begin(), ids.end());
+    };
+    s.push_back(std::move(k));
+  }
+  s.push_back(number("observe.trajectory_interval", FIELD(observe.trajectoryInterval), "s", closed(1e-9, 1e4),
+                     "sample grid of trajectory.csv (from each tilt's start); the rows per tilt within the run's budget"));
   s.push_back(number("observe.bin_width", FIELD(binWidth), "m", leftOpen(0, 1),
                      "D(s) bin width (default " + formatNumber(kBinWidthRadiiModelA) + " r for model A, " +
                          formatNumber(kBinWidthRadiiModelB) + " r for model B)"));
@@ -456,6 +478,9 @@ std::vector<BudgetItem> runBudget(const RunConfig& c) {
   if (c.observe.displacement == observe::DisplacementMode::PathLength && c.observe.pathResolution > 0)
     items.push_back({"path-length samples per tilt", "protocol.t_max / observe.path_resolution",
                      "observe.path_resolution or protocol.t_max", tiltTime / c.observe.pathResolution, 1e8});
+  items.push_back({"trajectory values per tilt", "protocol.t_max / observe.trajectory_interval x 4 x the grains of observe.trajectory",
+                   "observe.trajectory_interval, protocol.t_max or observe.trajectory",
+                   tiltTime / c.observe.trajectoryInterval * 4.0 * double(c.observe.trajectoryGrains.size()), 1e8});
   items.push_back({"roughness snapshots per tilt", "protocol.t_max / observe.roughness_window x observe.roughness_snapshots",
                    "observe.roughness_window or protocol.t_max",
                    tiltTime / c.observe.roughnessWindow * c.observe.roughnessSnapshots, 1e7});

@@ -58,6 +58,7 @@ struct KeySpec {
   std::string rangeNote;
   std::vector<std::string> choices;  ///< strings: the allowed words (empty: any text)
   std::optional<ModelType> model;    ///< read for this model type only
+  bool emptyListAllowed = false;     ///< IntList: [] is a value (else refused)
   std::string help;
   std::function<nlohmann::json(const RunConfig&)> get;            ///< the member's value
   std::function<void(RunConfig&, const nlohmann::json&)> set;     ///< value of type `type`

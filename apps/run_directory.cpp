@@ -37,7 +37,8 @@ const json* member(const json& summary, const char* a, const char* b) {
 
 const std::vector<std::string>& run_files::checkpointedTables() {
   static const std::vector<std::string> tables = {kDisplacements, kDisplacementEvents, kDsd,
-                                                  kRoughness,     kEnergies,           kTilts};
+                                                  kRoughness,     kEnergies,           kTilts,
+                                                  kTrajectory};
   return tables;
 }
 

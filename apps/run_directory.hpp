@@ -8,7 +8,8 @@
  *
  * Files: a marker (.grainpile-run), summary.json, the tables (displacements.csv
  * tilt_deg,time_s,grain,s_m; displacement_events.csv tilt_deg,time_s,tag,grain,s_m; dsd.csv;
- * roughness.csv; energies.csv; tilts.csv), state_initial.csv, checkpoint.bin and
+ * roughness.csv; energies.csv; tilts.csv; trajectory.csv tilt_deg,time_s,grain,x_m,y_m,vx_m_s,vy_m_s),
+ * state_initial.csv, checkpoint.bin and
  * checkpoint.prev.bin; run.lock while (and after) a process writes the directory (RunLock).
  */
 #include <filesystem>
@@ -35,6 +36,7 @@ inline constexpr const char* kDsd = "dsd.csv";
 inline constexpr const char* kRoughness = "roughness.csv";
 inline constexpr const char* kEnergies = "energies.csv";
 inline constexpr const char* kTilts = "tilts.csv";
+inline constexpr const char* kTrajectory = "trajectory.csv";
 /// The advisory lock of the writer (RunLock); not an output.
 inline constexpr const char* kLock = "run.lock";
 /// The tables a checkpoint records the size of, and that a resumed run appends to.

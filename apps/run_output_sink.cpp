@@ -64,6 +64,7 @@ OutputSink::OutputSink(const fs::path& dir, const RunConfig& config, const model
   open(tilts_, run_files::kTilts,
        "tilt_deg,duration_s,arrested,onset,t_aval_s,t_W_s,W_min_m,roughness_minima,n_surface,n_top,"
        "surface_rule,steps,rhs_evaluations,rejected_steps,wall_s");
+  open(trajectory_, run_files::kTrajectory, "tilt_deg,time_s,grain,x_m,y_m,vx_m_s,vy_m_s");
   log_.open(dir_ / "log.txt", append);
   if (config.output.snapshots) fs::create_directories(dir_ / "snapshots");
   started_ = std::chrono::steady_clock::now();
@@ -83,7 +84,14 @@ void OutputSink::onSettled(const protocol::SettleResult& r, const State& s) {
   writeSnapshot("settled", s, config_.protocol.tiltStartDeg);
 }
 
-void OutputSink::onTiltStart(double tiltDeg, const State&, const observe::SurfaceSets& sets) {
+void OutputSink::onTiltStart(double tiltDeg, const State& start, const observe::SurfaceSets& sets) {
+  if (!config_.observe.trajectoryGrains.empty()) {  // the trajectory's row at t = 0
+    std::vector<double> values;
+    for (std::size_t i : config_.observe.trajectoryGrains)
+      for (double v : {start.posX()[long(i)], start.posY()[long(i)], start.velX()[long(i)], start.velY()[long(i)]})
+        values.push_back(v);
+    onTrajectory(tiltDeg, 0.0, config_.observe.trajectoryGrains, values);
+  }
   std::ostringstream out;
   out << "tilt " << tiltDeg << " deg: " << sets.surface.size() << " surface grains, "
       << sets.topLayers.size() << " in the top three layers";
@@ -113,6 +121,13 @@ void OutputSink::onDisplacements(double tiltDeg, double t, const std::string& ta
 
 void OutputSink::onRoughness(double tiltDeg, double t, double w, double top) {
   roughness_ << tiltDeg << ',' << t << ',' << w << ',' << top << '\n';
+}
+
+void OutputSink::onTrajectory(double tiltDeg, double t, const std::vector<std::size_t>& grains,
+                              const std::vector<double>& values) {
+  for (std::size_t k = 0; k < grains.size(); ++k)
+    trajectory_ << tiltDeg << ',' << t << ',' << grains[k] << ',' << values[4 * k] << ',' << values[4 * k + 1] << ','
+                << values[4 * k + 2] << ',' << values[4 * k + 3] << '\n';
 }
 
 void OutputSink::onEnergy(double tiltDeg, double t, double kinetic, double potential, double z) {
@@ -172,12 +187,12 @@ void OutputSink::onProgress(double tiltDeg, double t, double duration) {
 }
 
 void OutputSink::flushAll() {
-  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_})
+  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_, &trajectory_})
     f->flush();
 }
 
 void OutputSink::closeAfterFailure(const std::string& line) noexcept {
-  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_}) {
+  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_, &trajectory_}) {
     try {
       f->flush();
     } catch (...) {
@@ -198,7 +213,7 @@ void OutputSink::onCheckpoint(const protocol::ProtocolState& ps, CheckpointReaso
   c.configHash = protocol::fnv1a64(c.config.data(), c.config.size());
   c.pileHash = checkpoint_.pileHash;
   // The rows before the checkpoint reach the disk before the checkpoint names them.
-  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_}) f->sync();
+  for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_, &trajectory_}) f->sync();
   for (const std::string& name : run_files::checkpointedTables())
     c.outputs.push_back({name, std::uint64_t(fs::file_size(dir_ / name))});
   c.protocol = ps;

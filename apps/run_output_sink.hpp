@@ -56,6 +56,8 @@ class OutputSink final : public protocol::ProtocolSink {
   void onDisplacements(double tiltDeg, double t, const std::string& tag, const std::vector<std::size_t>& grains,
                        const std::vector<double>& s) override;
   void onRoughness(double tiltDeg, double t, double w, double top) override;
+  void onTrajectory(double tiltDeg, double t, const std::vector<std::size_t>& grains,
+                    const std::vector<double>& values) override;
   void onEnergy(double tiltDeg, double t, double kinetic, double potential, double z) override;
   void onOnset(double tiltDeg, const State& s) override;
   void onTiltEnd(const protocol::TiltResult& r, const State& s) override;
@@ -75,7 +77,7 @@ class OutputSink final : public protocol::ProtocolSink {
   bool append_;
   CheckpointContext checkpoint_;
   std::string lastCheckpoint_;
-  OutputFile displacements_, displacementEvents_, dsd_, roughness_, energies_, tilts_, log_;
+  OutputFile displacements_, displacementEvents_, dsd_, roughness_, energies_, tilts_, trajectory_, log_;
   std::chrono::steady_clock::time_point started_, lastProgress_{};
   double simulated_ = 0, tiltWallStart_ = -1, tiltTStart_ = 0, lastT_ = 0;
 };

@@ -83,7 +83,7 @@ model::Pile readStateCsv(std::istream& in, const std::string& name, const GrainP
     throw ConfigError(where + " has no \"# ... box_width_m=<L>\" line");
   if (!table.hasHeader()) throw ConfigError(where + " has no header line x_m,y_m,vx_m_s,vy_m_s,radius_m,mass_kg");
   const std::size_t n = cols[0].size();
-  if (n < 3) throw ConfigError(where + ": at least 3 grains are needed (got " + std::to_string(n) + ")");
+  if (n < 1) throw ConfigError(where + ": at least 1 grain is needed (got 0)");
   const double sigma = 2 * grain.radius;
   if (boxWidth > model::kMaxBoxDiameters * sigma)
     throw ConfigError(where + ": box_width_m = " + std::to_string(boxWidth) + " is more than 1e6 grain diameters");

@@ -23,6 +23,12 @@ if(TARGET grainpile_app)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_run_cli.sh $<TARGET_FILE:grainpile_app>)
 endif()
 
+# The experiment mode: the two-grain example of docs/examples, and one grain at a wall.
+if(TARGET grainpile_app)
+  add_test(NAME cli_experiment
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_experiment_cli.sh $<TARGET_FILE:grainpile_app>)
+endif()
+
 # End-to-end test of `grainpile plot`: PNGs from short runs, tau as `grainpile fit` gives it.
 if(TARGET grainpile_app)
   add_test(NAME cli_plot

@@ -5,7 +5,7 @@ preparation map, and the paper-reproduction table.
     python3 validation/statistics_study.py run    [--build build] [--work DIR] [--jobs 2] [STUDY ...]
     python3 validation/statistics_study.py report [--build build] [--work DIR] [STUDY ...]
 
-STUDY is any of: map, steps, paper, full (default: all four, in that order).
+STUDY is any of: map, steps, paper, full, wall (default: all five, in that order).
 
 `run` launches every ensemble of the chosen studies through `grainpile ensemble` (one
 directory per study point under WORK, default BUILD/statistics); ensembles resume, so an
@@ -120,6 +120,18 @@ STEP_SETTINGS = {
 STEP_MODELS = ["A_eta0.95", "B_e0.75"]
 STEP_SEEDS = 6
 
+# The wall study: the literal eta switch (model.wall_switch_speed = 0) against the default
+# C2 ramp (docs/physics.md "Walls"), on the steps study's preparation, model A at both of
+# the paper's eta, Verlet at the study's step and ARKODE at rtol 1e-5.
+WALL_SETTINGS = {
+    "verlet_literal": {"integrator.method": "verlet", "integrator.dt": "2e-6", "model.wall_switch_speed": "0"},
+    "verlet_smooth": {"integrator.method": "verlet", "integrator.dt": "2e-6"},
+    "arkode_literal": {"integrator.method": "arkode", "integrator.rtol": "1e-5", "model.wall_switch_speed": "0"},
+    "arkode_smooth": {"integrator.method": "arkode", "integrator.rtol": "1e-5"},
+}
+WALL_MODELS = ["A_eta0.95", "A_eta0.5"]
+WALL_SEEDS = 6
+
 # The paper table: three models x two preparations x two integrators, 8 seeds each.
 PAPER_PREPS = ["literal", "closest"]
 PAPER_INTEGRATORS = {
@@ -156,7 +168,7 @@ def full_points():
     return [(model, name, setting) for name, setting in FULL_SETTINGS.items() for model in FULL_MODELS
             if name in FULL_ONLY.get(model, FULL_SETTINGS)]
 
-STUDIES = ["map", "steps", "paper", "full"]
+STUDIES = ["map", "steps", "paper", "full", "wall"]
 
 
 def points(study):
@@ -171,6 +183,11 @@ def points(study):
             for name, s in STEP_SETTINGS.items():
                 out.append((f"steps/{model}/{name}",
                             {**COMMON, **MODELS[model], **MAP_POINTS[STEP_PREP], **s}, STEP_SEEDS))
+    elif study == "wall":
+        for model in WALL_MODELS:
+            for name, w in WALL_SETTINGS.items():
+                out.append((f"wall/{model}/{name}",
+                            {**COMMON, **MODELS[model], **MAP_POINTS[STEP_PREP], **w}, WALL_SEEDS))
     elif study == "paper":
         for model in MODELS:
             for prep_name in PAPER_PREPS:
@@ -477,11 +494,21 @@ def report_map(work, fitter, figures):
 
 
 def report_steps(work, fitter, figures):
-    header = ["model", "integrator setting", "members", "Theta_aval [deg]",
+    report_settings(work, "steps", STEP_MODELS, STEP_SETTINGS, fitter)
+    figures.append("steps")
+
+
+def report_wall(work, fitter, figures):
+    report_settings(work, "wall", WALL_MODELS, WALL_SETTINGS, fitter)
+
+
+def report_settings(work, study, models, settings, fitter):
+    """STUDY.md and STUDY.csv: one row per (model, setting) of a grid of settings."""
+    header = ["model", "setting", "members", "Theta_aval [deg]",
               "tau below onset: s_min by KS", "s_min = bin width", "tau after onset: s_min by KS",
               "s_min = bin width", "t_W [s]", "t_aval [s]", "t_aval >= t_W", "wall s per member"]
     rows, csv_rows = [], []
-    for model, name, st in finished_points(work, "steps", STEP_MODELS, STEP_SETTINGS, fitter):
+    for model, name, st in finished_points(work, study, models, settings, fitter):
         held, total = st.order_held
         rows.append([model, name, st.n, st.theta_text(), fmt_fit(st.tau_pooled["below"]),
                      fmt_fit(st.tau_fixed["below"]), fmt_fit(st.tau_pooled["after"]),
@@ -492,13 +519,12 @@ def report_steps(work, fitter, figures):
                         tau_cells(st.tau_fixed, ("below", "after")) +
                         [num(st.t_w[0]), num(st.t_w[1]), num(st.t_aval[0]), num(st.t_aval[1]),
                          held, total, f"{st.wall / st.n:.1f}"])
-    write_table(RESULTS / "steps.md", header, rows)
-    write_csv(RESULTS / "steps.csv",
+    write_table(RESULTS / f"{study}.md", header, rows)
+    write_csv(RESULTS / f"{study}.csv",
               ["model", "setting", "members", "no_slide", "theta_mean", "theta_sd", "tau_below",
                "tau_below_err", "tau_after", "tau_after_err", "tau_below_fixed", "tau_below_fixed_err",
                "tau_after_fixed", "tau_after_fixed_err", "tW_mean", "tW_sd", "taval_mean",
                "taval_sd", "order_held", "order_total", "member_wall_s"], csv_rows)
-    figures.append("steps")
 
 
 PAPER_ROWS = {
@@ -655,7 +681,8 @@ def report(args):
     fitter = Fitter(exe, args.min_s)
     figures = []
     for study in args.studies:
-        {"map": report_map, "steps": report_steps, "paper": report_paper, "full": report_full}[study](work, fitter, figures)
+        {"map": report_map, "steps": report_steps, "paper": report_paper, "full": report_full,
+         "wall": report_wall}[study](work, fitter, figures)
         print(f"== {study}: {RESULTS / (study + '.md')}")
     script = HERE / "plot_statistics.py"
     if script.exists():

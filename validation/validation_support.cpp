@@ -86,6 +86,9 @@ Problem compressedChain(const ModelParams& model, int grains, double compression
   Problem problem;
   problem.model = model;
   problem.model.gravity = 0.0;
+  // Without gravity the dashpot's calibration speed must be given: sqrt(g sigma) at standard g.
+  if (problem.model.hertz.referenceSpeed == 0)
+    problem.model.hertz.referenceSpeed = std::sqrt(kStandardGravity * 2 * problem.model.grain.radius);
   problem.pile = model::makePile(double(n) * spacing, grain, std::vector<double>(n, grain.radius),
                                  std::vector<double>(n, grain.mass), s, 2 * compression);
   problem.duration = duration;

@@ -212,8 +212,10 @@ int main(int argc, char** argv) {
     };
     std::vector<PileSize> sizes = {{"3x20", {20, 19, 20}, 1e-13}};
     if (full) sizes.push_back({"1196", {300, 298, 300, 298}, 1e-12});
+    // Model A with eta = 0.95 at the default wall switch speed (the C2 ramp of
+    // docs/physics.md "Walls"): the force is continuous in velocity, so GSL converges.
     const std::vector<std::pair<std::string, ModelParams>> pileModels = {
-        {"A eta=0", modelA(0.0)}, {"B e=1", modelB(1.0)}, {"B e=0.75", modelB(0.75)}};
+        {"A eta=0", modelA(0.0)}, {"B e=1", modelB(1.0)}, {"B e=0.75", modelB(0.75)}, {"A eta=0.95", modelA(0.95)}};
     for (const PileSize& size : sizes) {
       for (const auto& [label, params] : pileModels) {
         Study s;
@@ -239,11 +241,13 @@ int main(int argc, char** argv) {
       }
     }
     if (full) {
-      // Model A with the wall's eta switch: error control grinds (cost ~ 1/rtol), so the
-      // sweeps stop at rtol 1e-7, and the reference is Verlet at 1e-9 s.
+      // Model A with the literal eta switch (model.wall_switch_speed = 0): error control
+      // grinds (cost ~ 1/rtol), so the sweeps stop at rtol 1e-7, and the reference is
+      // Verlet at 1e-9 s.
       Study s;
-      s.problem.name = "pile 3x20 A eta=0.95";
+      s.problem.name = "pile 3x20 A eta=0.95 literal switch";
       s.problem.model = modelA(0.95);
+      s.problem.model.wallSwitchSpeed = 0.0;
       s.problem.pile = perturbedLattice({20, 19, 20}, 0.02, 11);
       s.problem.tiltDeg = 15.0;
       s.problem.duration = kDuration;

@@ -41,6 +41,13 @@ void ModelParams::validate() const {
   base.validate();
   requireParam(finite(gravity) && gravity >= 0, "model.gravity", gravity, ">= 0 m/s^2");
   requireParam(finite(wallEta) && wallEta >= 0 && wallEta <= 1, "model.eta", wallEta, "in [0, 1]");
+  requireParam(finite(wallSwitchSpeed) && wallSwitchSpeed >= 0, "model.wall_switch_speed",
+               wallSwitchSpeed, ">= 0 m/s (0: the literal switch)");
+  // The constant dashpot is calibrated at v_ref = sqrt(g sigma): without gravity there is
+  // no such speed, so the configuration must give one.
+  if (type == ModelType::B && !hertz.tsujiDamping && hertz.restitution < 1 && gravity == 0)
+    requireParam(hertz.referenceSpeed > 0, "model.reference_speed", hertz.referenceSpeed,
+                 "> 0 m/s when model.gravity = 0 (v_ref = sqrt(g sigma) needs gravity)");
   requireParam(finite(settlingDragRate) && settlingDragRate >= 0, "model.settling_drag_rate",
                settlingDragRate, ">= 0 1/s");
   requireParam(finite(neighbourSkin) && neighbourSkin > 0 && neighbourSkin <= 1,

@@ -34,8 +34,10 @@ namespace {
 double collide(double k, double meff, double v, double c0, bool tsuji) {
   const double tc = hertzContactTime(k, meff, v);
   const double h = tc / 20000.0;
+  // In contact while delta > 0, and at delta = 0 while approaching (the first stage of the
+  // first step: the dashpot acts from first contact, c v at delta = 0).
   auto accel = [&](double delta, double rate) {
-    if (delta <= 0) return 0.0;
+    if (delta < 0 || (delta == 0 && rate <= 0)) return 0.0;
     const double root = std::sqrt(delta);
     const double c = tsuji ? c0 * std::sqrt(meff * k) * std::sqrt(root) : c0;
     const double f = k * delta * root + c * rate;  // rate = d delta/dt = -v_n

@@ -84,7 +84,7 @@ std::optional<PileDefect> findPileDefect(const Pile& pile, double maxOverlap) {
 
 void checkOverlaps(const Pile& pile, double maxOverlap) {
   const std::size_t n = pile.grainCount();
-  if (n < 3) throw ConfigError("pile: at least 3 grains are needed (got " + std::to_string(n) + ")");
+  if (n < 1) throw ConfigError("pile: at least 1 grain is needed (got 0)");
   if (const auto defect = findPileDefect(pile, maxOverlap)) throw ConfigError(defect->message);
 }
 

@@ -5,7 +5,6 @@
 #include <limits>
 #include <sstream>
 
-#include "grainpile/core/constants.hpp"
 #include "grainpile/core/error.hpp"
 
 namespace grainpile::model {
@@ -16,12 +15,12 @@ System::System(const ModelParams& params, const Pile& pile)
       sigma_(2 * params.grain.radius),
       radius_(pile.radius),
       mass_(pile.mass),
-      walls_(pile.boxWidth, params.wallEta),
+      walls_(pile.boxWidth, params.wallEta, params.wallSwitchSpeed),
       baseRow_(pile.baseX, params.grain.radius),
       cosine_(params.base.cosineAmplitude, 2 * params.grain.radius, pile.bottomLayerHeight,
               params.grain.radius) {
   params_.validate();
-  if (radius_.size() < 3) throw ConfigError("pile: at least 3 grains are needed");
+  if (radius_.empty()) throw ConfigError("pile: at least 1 grain is needed");
   invMass_.resize(mass_.size());
   for (std::size_t i = 0; i < mass_.size(); ++i) invMass_[i] = 1.0 / mass_[i];
   if (params_.type == ModelType::A) {
@@ -29,8 +28,8 @@ System::System(const ModelParams& params, const Pile& pile)
   } else {
     const HertzParams& h = params_.hertz;
     const double meff = 0.5 * params_.grain.mass;
-    const double g = params_.gravity > 0 ? params_.gravity : kStandardGravity;
-    const double vRef = h.referenceSpeed > 0 ? h.referenceSpeed : std::sqrt(g * sigma_);
+    // validate() requires model.reference_speed > 0 with zero gravity (and a calibration).
+    const double vRef = h.referenceSpeed > 0 ? h.referenceSpeed : std::sqrt(params_.gravity * sigma_);
     const double gamma = h.tsujiDamping ? 0.0
                                         : calibrateHertzDampingRate(h.normalStiffness, meff, vRef,
                                                                     h.restitution);

@@ -69,6 +69,8 @@ void ObserveParams::validate() const {
                onsetDistance, "> 0 (diameters)");
   requireParam(std::isfinite(onsetQuantile) && onsetQuantile > 0 && onsetQuantile < 1,
                "observe.onset_quantile", onsetQuantile, "in (0, 1)");
+  requireParam(std::isfinite(trajectoryInterval) && trajectoryInterval > 0, "observe.trajectory_interval",
+               trajectoryInterval, "> 0 s");
 }
 
 void ProtocolParams::validate() const {
@@ -120,6 +122,8 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
   observe_.validate();
   system_ = std::make_unique<model::System>(modelParams_, pile_);
   engine_ = std::make_unique<engine::ForceEngine>(*system_);
+  observe::TrajectoryObserver(observe_.trajectoryGrains, observe_.trajectoryInterval, protocol_.tiltDuration,
+                              system_->grainCount());  // refuses a grain not in the pile
   integrator_ = makeIntegrator(integratorParams_);
   rule_ = observe_.surface.value_or(pile_.perfectLattice ? observe::SurfaceRule::Lattice
                                                          : observe::SurfaceRule::Geometric);
@@ -252,9 +256,10 @@ struct TiltProtocol::TiltRun {
   EventRoutes routes;
   observe::DisplacementObserver displacement;
   observe::RoughnessObserver roughness;
+  observe::TrajectoryObserver trajectory;
   observe::CompositeObserver observers;
   double arrestKinetic;  ///< kinetic energy of arrest [J]
-  std::size_t deliveredDisplacements = 0, deliveredRoughness = 0;
+  std::size_t deliveredDisplacements = 0, deliveredRoughness = 0, deliveredTrajectory = 0;
 };
 
 namespace {
@@ -292,7 +297,9 @@ TiltProtocol::TiltRun::TiltRun(const TiltProtocol& protocol, const TiltProgress&
       routes(events),
       displacement(tp.sets.surface, tp.start, displacementSettings(protocol.observe_, protocol.protocol_.tiltDuration)),
       roughness(tp.sets, tp.start, roughnessSettings(protocol.observe_, protocol.protocol_.tiltDuration)),
-      observers({&displacement, &roughness}),
+      trajectory(protocol.observe_.trajectoryGrains, protocol.observe_.trajectoryInterval,
+                 protocol.protocol_.tiltDuration, protocol.system_->grainCount()),
+      observers({&displacement, &roughness, &trajectory}),
       arrestKinetic(arrestEnergy(*protocol.system_, protocol.protocol_.arrestSpeed)) {}
 
 bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
@@ -305,6 +312,7 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
   } else {
     run.displacement.restore(ps.tilt.displacement);
     run.roughness.restore(ps.tilt.roughness);
+    run.trajectory.skipThrough(ps.state.time);  // its rows up to the checkpoint were delivered
   }
   while (ps.state.time < ps.tilt.tEnd) {
     const integrate::AdvanceResult r = advanceChunk(run, ps);
@@ -397,6 +405,10 @@ void TiltProtocol::deliverRows(TiltRun& run, ProtocolSink& sink) const {
     const observe::RoughnessSample& row = rows[run.deliveredRoughness];
     sink.onRoughness(run.tiltDeg, row.time, row.roughness, row.surfaceWidth);
   }
+  const auto& path = run.trajectory.samples();
+  for (; run.deliveredTrajectory < path.size(); ++run.deliveredTrajectory)
+    sink.onTrajectory(run.tiltDeg, path[run.deliveredTrajectory].time, run.trajectory.grains(),
+                      path[run.deliveredTrajectory].values);
 }
 
 double TiltProtocol::reportChunk(TiltRun& run, const ProtocolState& ps, ProtocolSink& sink) const {

@@ -46,7 +46,7 @@ edits = {
     'radius': "c = lines[4].split(','); c[4] = '0.01'; lines[4] = ','.join(c)",
     'header': "lines[1] = 'x,y,vx,vy,r,m'",
     'width': "lines[0] = '# grainpile state box_width_m=wide time_s=0'",
-    'few': 'del lines[4:]',
+    'few': 'del lines[2:]',
 }
 for name, edit in edits.items():
     lines = open(good).read().splitlines()
@@ -62,6 +62,12 @@ expect_error toml-table "malformed TOML in $work/broken2.toml line 1 column" "$w
 printf '[model]\neta = 0.5\n[model]\neta = 0.6\n' > "$work/dup.toml"
 expect_error toml-duplicate "malformed TOML in $work/dup.toml line" "$work/dup.toml"
 expect_error set-key "malformed key" --set "model..eta=0.5"
+# Without gravity there is no sqrt(g sigma) to calibrate model B's dashpot at.
+expect_error zero-gravity "model.reference_speed must be > 0 m/s when model.gravity = 0" \
+  --set model.type=B --set model.gravity=0
+# A trajectory grain that is not in the pile (the quick pile has 158).
+expect_error trajectory-grain "observe.trajectory: grain 158 is not in the pile (grains 0 to 157)" \
+  --set "observe.trajectory=[0, 158]"
 fi
 
 if [ "$part" = state ] || [ "$part" = all ]; then
@@ -87,7 +93,7 @@ expect_error state-header "$f line 2: expected the header" --set "pile.initial_s
 f=$work/width.csv
 expect_error state-box-width "$f line 1: box_width_m must be a number" --set "pile.initial_state=\"$f\""
 f=$work/few.csv
-expect_error state-too-few "at least 3 grains are needed (got 2)" --set "pile.initial_state=\"$f\""
+expect_error state-too-few "at least 1 grain is needed (got 0)" --set "pile.initial_state=\"$f\""
 
 fi
 

@@ -15,10 +15,11 @@ failures=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
 # A small quick pile, settled briefly and tilted from 28 degrees to its slide, with
-# checkpoints every 10 ms of simulated time.
+# checkpoints every 10 ms of simulated time, and the trajectory of three grains.
 args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.03 --set protocol.tilt_start=26.0
       --set protocol.t_max=0.04 --set protocol.min_time=0.02 --set protocol.post_onset_time=0.01
-      --set checkpoint.interval=0.01 --set output.snapshots=true)
+      --set checkpoint.interval=0.01 --set output.snapshots=true
+      --set "observe.trajectory=[0, 40, 77]" --set observe.trajectory_interval=1e-3)  # samples at the checkpoints too
 if [ "$method" = verlet ]; then
   args+=(--set integrator.dt=5e-7)  # long enough in wall time to be caught inside a tilt
 else
@@ -27,6 +28,8 @@ else
 fi
 
 "$bin" run "${args[@]}" --out "$work/ref" > /dev/null
+rows=$(grep -vc '^#' "$work/ref/trajectory.csv")
+[ "$rows" -gt 100 ] || fail "the reference run's trajectory.csv has $rows lines"
 
 # Kill the second run as soon as its checkpoint is one inside a tilt.
 "$bin" run "${args[@]}" --out "$work/killed" > /dev/null 2>&1 &

@@ -61,6 +61,9 @@ struct ModelParams {
   /// eta: fraction of the normal kinetic energy a grain loses in a side-wall collision,
   /// in [0, 1]. This is model A's default; the configuration's default for model B is 0 (off).
   double wallEta = 0.95;
+  /// u_s: the speed away from the wall over which the (1 - eta) factor turns on [m/s], >= 0;
+  /// 0 is the literal switch at v_n = 0 (docs/physics.md "Walls").
+  double wallSwitchSpeed = 4e-3;
   /// Global viscous drag rate during settling [1/s], >= 0 (0: none). Never during tilts.
   double settlingDragRate = 0.0;
   /// Neighbour-list skin as a fraction of sigma, in (0, 1].

@@ -66,6 +66,7 @@
 #include "grainpile/observe/displacement_observer.hpp"
 #include "grainpile/observe/roughness_observer.hpp"
 #include "grainpile/observe/surface.hpp"
+#include "grainpile/observe/trajectory_observer.hpp"
 #include "grainpile/protocol/events.hpp"
 
 namespace grainpile::protocol {
@@ -94,6 +95,10 @@ struct ObserveParams {
   double filterTime = 0.005;        ///< tau_f of the filtered roughness [s]
   double onsetDistance = 1.0;       ///< onset displacement, in units of sigma
   double onsetQuantile = 0.5;       ///< fraction of surface grains that must have moved
+  /// Grains whose x, y, vx, vy are recorded in every tilt (observe.trajectory), on the grid
+  /// k trajectoryInterval [s] (observe.trajectory_interval); empty: none.
+  std::vector<std::size_t> trajectoryGrains;
+  double trajectoryInterval = 1e-4;
   void validate() const;
 };
 
@@ -199,6 +204,9 @@ class ProtocolSink {
                                const std::vector<double>& /*s*/) {}
   /// W(t) of Eq. 6-7 and the surface width at tilt time t.
   virtual void onRoughness(double /*tiltDeg*/, double /*t*/, double /*w*/, double /*surfaceWidth*/) {}
+  /// x, y, vx, vy of ObserveParams::trajectoryGrains at tilt time t (TrajectorySample layout).
+  virtual void onTrajectory(double /*tiltDeg*/, double /*t*/, const std::vector<std::size_t>& /*grains*/,
+                            const std::vector<double>& /*values*/) {}
   virtual void onEnergy(double /*tiltDeg*/, double /*t*/, double /*kinetic*/, double /*potential*/,
                         double /*filteredRoughness*/) {}
   virtual void onOnset(double /*tiltDeg*/, const State&) {}

@@ -38,7 +38,8 @@ void writeCompletedRun(const TempDirectory& dir) {
             "18,0.0375,onset,3,1e-4\n"
             "18,0.05,end,3,2e-4\n18,0.05,end,4,3e-4\n");
   // The other tables of a completed run (a member is complete only with all of them).
-  for (const char* name : {run_files::kDsd, run_files::kRoughness, run_files::kEnergies, run_files::kTilts})
+  for (const char* name : {run_files::kDsd, run_files::kRoughness, run_files::kEnergies, run_files::kTilts,
+                           run_files::kTrajectory})
     dir.write(name, "# grainpile 0.1.0 (abc), seed 1, preset quick; configuration in summary.json\n");
 }
 

@@ -42,12 +42,15 @@ TEST_CASE("A state file names the line of a wrong header, a wrong width and a ba
         "pile.initial_state: s.csv line 3: column 1 is not a finite number (\"nan\")");
 }
 
-TEST_CASE("A state file needs its box width, its header and three grains", "[apps]") {
+TEST_CASE("A state file needs its box width, its header and a grain", "[apps]") {
   CHECK(refusal("# grainpile state box_width_m=wide time_s=0\n" + kHeader + kGrain) ==
         "pile.initial_state: s.csv line 1: box_width_m must be a number > 0 (got \"wide\")");
   CHECK_THAT(refusal(kHeader + kGrain), Contains("has no \"# ... box_width_m=<L>\" line"));
   CHECK_THAT(refusal(kComment), Contains("has no header line"));
-  CHECK_THAT(refusal(kComment + kHeader + kGrain + kGrain), Contains("at least 3 grains are needed (got 2)"));
+  CHECK_THAT(refusal(kComment + kHeader), Contains("at least 1 grain is needed (got 0)"));
+  // One and two grains make an experiment (docs/user-guide.md "Experiments").
+  CHECK(refusal(kComment + kHeader + kGrain).empty());
+  CHECK(refusal(kComment + kHeader + kGrain + "0.012,0.004,0,0,0.001,4.4e-4\n").empty());
   CHECK_THAT(refusal(kComment + kHeader + kGrain + kGrain + "0.01,0.004,0,0,0.01,4.4e-4\n"),
              Contains("s.csv line 5: radius 0.01 m is not within [0.5, 2] x grain.radius"));
 }

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <iomanip>
 #include <vector>
 
 #include "grainpile/engine/force_engine.hpp"
@@ -109,19 +110,19 @@ TEST_CASE("ARKODE's energy error falls as rtol falls", "[model][integrate]") {
 
 namespace {
 
-/// Two grains in free space on a head-on course; a third, far away, makes a valid pile.
+/// Two grains in free space on a head-on course (a pile of two: the experiment mode).
 struct TwoGrains {
   explicit TwoGrains(double restitution, bool tsuji = false, double speed = 0.0) {
     const double r = 1e-3;
-    State s(3);
-    s.posX() << 0.05 - 1.001 * r, 0.05 + 1.001 * r, 0.09;
-    s.posY() << 0.05, 0.05, 0.05;
-    pile = model::makePile(0.1, GrainParams{}, {r, r, r}, {4.4e-4, 4.4e-4, 4.4e-4}, s, 0.0);
+    vRef = std::sqrt(9.81 * 2 * r);
+    State s(2);
+    s.posX() << 0.05 - 1.001 * r, 0.05 + 1.001 * r;
+    s.posY() << 0.05, 0.05;
+    pile = model::makePile(0.1, GrainParams{}, {r, r}, {4.4e-4, 4.4e-4}, s, 0.0);
     ModelParams p = test::modelParams(ModelType::B, 0.0, restitution);
     p.gravity = 0.0;
     p.hertz.tsujiDamping = tsuji;
-    p.hertz.referenceSpeed = speed;
-    vRef = std::sqrt(9.81 * 2 * r);
+    p.hertz.referenceSpeed = speed > 0 ? speed : vRef;  // zero gravity: v_ref must be given
     system = std::make_unique<model::System>(p, pile);
   }
   model::Pile pile;
@@ -135,7 +136,7 @@ TEST_CASE("Model B: a head-on collision at v_ref returns the configured restitut
   for (bool tsuji : {false, true}) {
     TwoGrains g(0.75, tsuji);
     State s = g.pile.initial;
-    s.velX() << 0.5 * g.vRef, -0.5 * g.vRef, 0.0;  // relative speed v_ref
+    s.velX() << 0.5 * g.vRef, -0.5 * g.vRef;  // relative speed v_ref
     integrate::SystemDynamics dyn(*g.system);
     const double tc = model::hertzContactTime(1e6, 2.2e-4, g.vRef);
     integrate::VerletIntegrator verlet({tc / 2000});
@@ -145,10 +146,32 @@ TEST_CASE("Model B: a head-on collision at v_ref returns the configured restitut
   }
 }
 
+TEST_CASE("The calibrated dashpot gives e = 0.75 at v_ref to 1e-6 in the simulator's own two-grain collision", "[model][integrate]") {
+  // The calibration's integrator (hertzRestitution) against the force engine and ARKODE at
+  // a tight tolerance: the dashpot acts from first contact (c v at zero overlap).
+  for (double e : {0.75, 0.5}) {
+    TwoGrains g(e);
+    State s = g.pile.initial;
+    s.velX() << 0.5 * g.vRef, -0.5 * g.vRef;
+    integrate::SystemDynamics dyn(*g.system);
+    integrate::ArkodeParams ap;
+    ap.relativeTolerance = 1e-12;
+    ap.absoluteTolerancePosition = 1e-17;
+    ap.absoluteToleranceVelocity = 1e-14;
+    integrate::ArkodeIntegrator ark(ap);
+    const double tc = model::hertzContactTime(1e6, 2.2e-4, g.vRef);
+    ark.advance(dyn, s, 3 * tc, nullptr, nullptr);
+    REQUIRE(s.posX()[1] - s.posX()[0] > 2e-3);  // apart again
+    const double measured = (s.velX()[1] - s.velX()[0]) / g.vRef;
+    INFO(std::setprecision(10) << "configured " << e << ", measured " << measured);
+    CHECK_THAT(measured, WithinAbs(e, 1e-6));  // measured: 2e-10 (before the fix: 3.7e-6 off)
+  }
+}
+
 TEST_CASE("Undamped Hertz collision: contact time and peak overlap match the analytic values", "[model][integrate]") {
   TwoGrains g(1.0);
   State s = g.pile.initial;
-  s.velX() << 0.5 * g.vRef, -0.5 * g.vRef, 0.0;
+  s.velX() << 0.5 * g.vRef, -0.5 * g.vRef;
   integrate::SystemDynamics dyn(*g.system);
   const double tc = model::hertzContactTime(1e6, 2.2e-4, g.vRef);
   const double dt = tc / 4000;

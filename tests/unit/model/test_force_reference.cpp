@@ -60,13 +60,20 @@ void reference(const model::System& sys, const ModelParams& p, const State& s,
       fx[i] += f * nx, fy[i] += f * ny, fx[j] -= f * nx, fy[j] -= f * ny;
       mag[i] += std::fabs(f), mag[j] += std::fabs(f);
     }
-    // Side walls: the mirror image, damped by (1 - eta) while moving away.
+    // Side walls: the mirror image; with eta > 0 its elastic force (no dashpot), scaled by
+    // 1 - eta S(u / u_s) while moving away at u (docs/physics.md "Walls").
     const double L = sys.boxWidth();
+    const double eta = p.wallEta, us = p.wallSwitchSpeed;
+    auto factor = [&](double u) {
+      if (eta == 0 || u <= 0) return 1.0;
+      const double q = us == 0 ? 1.0 : std::min(u / us, 1.0);
+      return 1 - eta * (6 * std::pow(q, 5) - 15 * std::pow(q, 4) + 10 * std::pow(q, 3));
+    };
     if (x[i] < r[i]) {
-      const double f = law(2 * x[i], 2 * r[i], 2 * vx[i], 0.5 * m[i]) * (vx[i] > 0 ? 1 - p.wallEta : 1);
+      const double f = law(2 * x[i], 2 * r[i], eta > 0 ? 0.0 : 2 * vx[i], 0.5 * m[i]) * factor(vx[i]);
       fx[i] += f, mag[i] += std::fabs(f);
     } else if (x[i] > L - r[i]) {
-      const double f = law(2 * (L - x[i]), 2 * r[i], -2 * vx[i], 0.5 * m[i]) * (vx[i] < 0 ? 1 - p.wallEta : 1);
+      const double f = law(2 * (L - x[i]), 2 * r[i], eta > 0 ? 0.0 : -2 * vx[i], 0.5 * m[i]) * factor(-vx[i]);
       fx[i] -= f, mag[i] += std::fabs(f);
     }
     if (p.base.type == BaseType::ImmobileRow) {

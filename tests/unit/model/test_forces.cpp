@@ -98,6 +98,7 @@ TEST_CASE("Pair forces obey Newton's third law", "[model]") {
     pile.boxWidth *= 1.5;
     ModelParams p = test::modelParams(type, 0.0, 0.75);
     p.gravity = 0.0;
+    p.hertz.referenceSpeed = std::sqrt(9.81 * 2e-3);  // required without gravity
     p.maxOverlapFraction = 0.5;
     model::System sys(p, pile);
     State s = pile.initial;
