@@ -3,8 +3,10 @@ Case:        work-precision of the integrators, and their measured orders of con
 Question:    what final-state accuracy does each integrator buy per force evaluation and per
              second of wall time on a short pile run, and does each converge at its order?
 Reference:   GSL rk8pd (gsl_reference.hpp) at rtol 1e-13 (3 x 20 pile, chain) or 1e-12
-             (1196 grains), validated by reference_crosscheck to < 1e-10 sigma; model A with
-             eta = 0.95: Verlet dt = 1e-9 s (its own error about 1e-7 sigma)
+             (1196 grains), validated by reference_crosscheck to < 1e-10 sigma (model A with
+             eta = 0.95 at the default wall switch speed too: its C2 ramp leaves the force
+             continuous in velocity); model A eta = 0.95 with the literal switch
+             (model.wall_switch_speed = 0): Verlet dt = 1e-9 s (its own error about 1e-7 sigma)
 Integrators: Verlet dt = 1e-5 ... 1e-8 s (chain: 1.6e-5 ... 1.25e-7 s in steps of sqrt 2);
              ARKODE BOGACKI_SHAMPINE_4_2_3,
              DORMAND_PRINCE_7_4_5, VERNER_8_5_6, FEHLBERG_13_7_8 at rtol = 1e-3 ... 1e-10
@@ -13,8 +15,9 @@ Integrators: Verlet dt = 1e-5 ... 1e-8 s (chain: 1.6e-5 ... 1.25e-7 s in steps o
              1.6e-5 s halved 5 times). Quick mode: fewer pile points, the 3 x 20 pile only
 Problems:    pile: touching lattice, tilt 15 deg, random velocities in [-0.02, 0.02] m/s,
              2 ms (within the predictability time of reference_crosscheck), 3 x 20 pile and
-             (full) 1196 grains; model A eta = 0, model B e = 1, model B e = 0.75, and (full,
-             3 x 20) model A eta = 0.95.
+             (full) 1196 grains; model A eta = 0, model B e = 1, model B e = 0.75, model A
+             eta = 0.95 (default switch speed), and (full, 3 x 20) model A eta = 0.95 with
+             the literal switch.
              smooth chain: 20 grains in a row between the walls compressed to 0.97 sigma,
              gravity off, random x velocities in [-0.1, 0.1] m/s, 5 ms: no contact opens or
              closes, every force is analytic along the path; model A eta = 0, model B e = 1,
@@ -25,12 +28,12 @@ Metric:      max over grains of |r_i - r_i,ref| / sigma at the end; observed ord
              log(error) against log(h): chain, the 4 smallest h with error in [3e-13, 1e-6]
              sigma (the asymptotic end above round-off, ~2e-14 sigma); pile, every point with
              error in [1e-9, 1e-3] sigma (above the reference's error; [1e-6, 1e-2] for
-             eta = 0.95)
+             the literal switch)
 Pass if:     on the smooth chain every method's observed order is within 0.3 of its
              theoretical order (Verlet 2; tables 3, 5, 6, 8). On the pile the orders are
              reported, not asserted: Hertz delta^{3/2} onsets, the exp-6 force's kink at
-             d = sigma, the dashpot's jump at first contact and the wall's eta switch limit
-             the smoothness, and the observed order may fall below q
+             d = sigma, the dashpot's jump at first contact and the wall's literal eta
+             switch limit the smoothness, and the observed order may fall below q
 Runtime:     quick about 7 s; full about 7 min on 2 shared cores
 */
 #include <algorithm>
