@@ -8,18 +8,20 @@ Reference:   GSL gsl_odeiv2 rk8pd (Prince-Dormand 8(7), gsl_odeiv2_driver, max-n
              1 m/s); its own error is estimated from the rtol 1e-12 solution
 Integrators: GSL rk8pd rtol 1e-13 and 1e-12; ARKODE VERNER_8_5_6 rtol 1e-14 and 1e-12,
              ARKODE FEHLBERG_13_7_8 rtol 1e-13 (atol = rtol x (1 mm, 1 m/s), max step 1e-4 s);
-             model A with eta = 0.95: Verlet dt = 1e-9 s (reference) and 2e-9 s, GSL rk8pd
-             rtol 1e-4, ARKODE DORMAND_PRINCE_7_4_5 rtol 1e-6;
+             model A with eta = 0.95 and the literal wall switch (model.wall_switch_speed =
+             0): Verlet dt = 1e-9 s (reference) and 2e-9 s, GSL rk8pd rtol 1e-4, ARKODE
+             DORMAND_PRINCE_7_4_5 rtol 1e-6;
              predictability: two Verlet runs (dt = 1e-7 s) from starts 1e-10 sigma apart
 Problems:    touching lattice, tilt 15 deg, random velocities in [-0.02, 0.02] m/s per axis
              (seed 11), 2 ms: the 3 x 20 pile (20/19/20) and, in full mode, the 1196-grain
              pile (300/298/300/298); model A with eta = 0 (the exp-6 law alone), model B e = 1
-             and e = 0.75 (velocity-dependent, force jump at first contact); full mode adds
-             model A with eta = 0.95 (3 x 20)
+             and e = 0.75 (velocity-dependent, force jump at first contact), model A with
+             eta = 0.95 at the default wall switch speed (the C2 ramp); full mode adds model A
+             with eta = 0.95 and the literal switch (3 x 20)
 Metric:      max over grains of |r_i - r_i,ref| / sigma at 2 ms; predictability: the growth
              rate lambda of the twin distance d(t) (fit of ln d against t over t >= 1 ms,
              d < 1e-3 sigma; negative: nearby trajectories converge, the pile settles)
-Pass if:     for A eta = 0, B e = 1, B e = 0.75 on each pile: |GSL(1e-12) - GSL(1e-13)| and
+Pass if:     for A eta = 0, B e = 1, B e = 0.75, A eta = 0.95 (ramp) on each pile: |GSL(1e-12) - GSL(1e-13)| and
              |ARKODE Verner(1e-14) - GSL(1e-13)| are both < 1e-9 sigma. Why 1e-9: GSL bounds
              each component's local error per step by rtol (|y_i| + 1 mm), at 1e-13 and
              |x| <= 0.6 m at most 3e-11 sigma; over ~1e4-1e5 steps adding at random and
@@ -27,8 +29,8 @@ Pass if:     for A eta = 0, B e = 1, B e = 0.75 on each pile: |GSL(1e-12) - GSL(
              WRMS norm averages the local error over the 4N components (one grain's error can
              exceed rtol by up to sqrt(4N) ~ 15-70), hence one decade tighter. Reported, not
              asserted: F78 (its error estimate misses errors at contact onsets), Verner at
-             1e-12, model A with eta = 0.95 (no reference to 1e-9 sigma is affordable: see
-             README), the growth rates
+             1e-12, model A with eta = 0.95 and the literal switch (no reference to 1e-9
+             sigma is affordable: see README), the growth rates
 Runtime:     quick about 6 s; full about 18 min on 2 shared cores (the 1196-grain GSL
              references dominate)
 */
@@ -108,8 +110,12 @@ int main(int argc, char** argv) {
       std::string label;
       ModelParams params;
     };
+    // Model A with eta = 0.95 at the default wall switch speed: the C2 ramp leaves the force
+    // continuous in velocity, so it is cross-checked like the others.
     const std::vector<ModelCase> models = {
-        {"A eta=0", modelA(0.0)}, {"B e=1", modelB(1.0)}, {"B e=0.75", modelB(0.75)}};
+        {"A eta=0", modelA(0.0)}, {"B e=1", modelB(1.0)}, {"B e=0.75", modelB(0.75)}, {"A eta=0.95", modelA(0.95)}};
+    ModelParams literalSwitch = modelA(0.95);
+    literalSwitch.wallSwitchSpeed = 0.0;
     struct PileCase {
       std::string label;
       std::vector<int> layers;
@@ -176,9 +182,9 @@ int main(int argc, char** argv) {
     }
 
     if (!options.quick) {
-      // Model A with the wall's eta switch: the error-controlled integrators grind (README),
+      // Model A with the literal eta switch: the error-controlled integrators grind (README),
       // so the reference is Verlet at a tiny step, and its error is only ~1e-7 sigma.
-      const Problem problem = pileProblem("3x20", {20, 19, 20}, "A eta=0.95", modelA(0.95), kDuration);
+      const Problem problem = pileProblem("3x20", {20, 19, 20}, "A eta=0.95 literal switch", literalSwitch, kDuration);
       const auto system = problem.makeSystem();
       integrate::VerletIntegrator fine({1e-9}), coarser({2e-9});
       const RunOutcome ref = run(fine, *system, problem.pile.initial, kDuration);
@@ -201,10 +207,10 @@ int main(int argc, char** argv) {
     Table series("reference_crosscheck: twin distance d(t) / sigma", {"problem", "t_s", "d_sigma"},
                  false);
     std::vector<ModelCase> divergenceModels = models;
-    if (!options.quick) divergenceModels.push_back({"A eta=0.95", modelA(0.95)});
+    if (!options.quick) divergenceModels.push_back({"A eta=0.95 literal switch", literalSwitch});
     for (const PileCase& pc : piles) {
       for (const ModelCase& mc : divergenceModels) {
-        if (pc.label != "3x20" && mc.label == "A eta=0.95") continue;
+        if (pc.label != "3x20" && mc.label.rfind("A eta=0.95", 0) == 0) continue;
         const Problem problem = pileProblem(pc.label, pc.layers, mc.label, mc.params, pc.divergenceTime);
         const auto system = problem.makeSystem();
         RunOutcome cost;

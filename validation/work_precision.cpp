@@ -34,7 +34,7 @@ Pass if:     on the smooth chain every method's observed order is within 0.3 of 
              reported, not asserted: Hertz delta^{3/2} onsets, the exp-6 force's kink at
              d = sigma, the dashpot's jump at first contact and the wall's literal eta
              switch limit the smoothness, and the observed order may fall below q
-Runtime:     quick about 7 s; full about 7 min on 2 shared cores
+Runtime:     quick about 6 s; full 4 to 7 min on 2 shared cores
 */
 #include <algorithm>
 #include <cmath>
