@@ -259,7 +259,7 @@ struct TiltProtocol::TiltRun {
   observe::TrajectoryObserver trajectory;
   observe::CompositeObserver observers;
   double arrestKinetic;  ///< kinetic energy of arrest [J]
-  std::size_t deliveredDisplacements = 0, deliveredRoughness = 0, deliveredTrajectory = 0;
+  std::size_t deliveredDisplacements = 0, deliveredRoughness = 0;
 };
 
 namespace {
@@ -405,10 +405,9 @@ void TiltProtocol::deliverRows(TiltRun& run, ProtocolSink& sink) const {
     const observe::RoughnessSample& row = rows[run.deliveredRoughness];
     sink.onRoughness(run.tiltDeg, row.time, row.roughness, row.surfaceWidth);
   }
-  const auto& path = run.trajectory.samples();
-  for (; run.deliveredTrajectory < path.size(); ++run.deliveredTrajectory)
-    sink.onTrajectory(run.tiltDeg, path[run.deliveredTrajectory].time, run.trajectory.grains(),
-                      path[run.deliveredTrajectory].values);
+  for (const observe::TrajectorySample& row : run.trajectory.samples())
+    sink.onTrajectory(run.tiltDeg, row.time, run.trajectory.grains(), row.values);
+  run.trajectory.clearSamples();  // delivered: a long tilt holds one chunk's rows at most
 }
 
 double TiltProtocol::reportChunk(TiltRun& run, const ProtocolState& ps, ProtocolSink& sink) const {

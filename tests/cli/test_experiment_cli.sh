@@ -2,7 +2,8 @@
 # The experiment mode (docs/user-guide.md "Experiments"): the worked two-grain example of
 # docs/examples runs as documented, and the contact time in its trajectory.csv is the Hertz
 # value 3.2181 (m_eff^2 / (k^2 v))^(1/5) to 1e-4 (measured: 1.1e-5 at dt = 1e-8 s, samples
-# every 1e-6 s); a one-grain run thrown at a wall keeps what the eta law says.
+# every 1e-6 s); a one-grain run thrown at a wall keeps what the eta law says; recording a
+# trajectory leaves a Verlet run's other outputs bitwise the same.
 # Usage: test_experiment_cli.sh /path/to/grainpile
 set -euo pipefail
 
@@ -35,4 +36,14 @@ kept = (float(rows[-1][5]) / 0.1401) ** 2
 print(f"one grain at a wall: kept {kept:.6f} of its normal kinetic energy (eta law: 0.050487)")
 sys.exit(0 if abs(kept - 0.050487) < 2e-5 else 1)
 PY
+# Recording a trajectory is passive with Verlet: a short quick run with and without it
+# writes the same outputs (trajectory.csv and the key itself aside).
+short=(--quiet --set protocol.settle_time=0.05 --set protocol.tilt_max=12 --set protocol.t_max=0.05)
+"$bin" run "${short[@]}" --out plain > /dev/null
+"$bin" run "${short[@]}" --set 'observe.trajectory=[0, 79, 157]' --out traced > /dev/null
+rows=$(grep -vc '^#' traced/trajectory.csv)
+[ "$rows" -gt 1000 ] || { echo "FAIL: traced/trajectory.csv has $rows lines" >&2; exit 1; }
+rm plain/trajectory.csv traced/trajectory.csv
+python3 "$here/compare_runs.py" --except-config observe.trajectory plain traced \
+  || { echo "FAIL: recording a trajectory changed the run" >&2; exit 1; }
 echo "all experiment checks passed"

@@ -41,7 +41,10 @@ class TrajectoryObserver final : public Observer {
   void skipThrough(double t);
 
   const std::vector<std::size_t>& grains() const { return grains_; }
+  /// The rows recorded since the last clearSamples(), in time order.
   const std::vector<TrajectorySample>& samples() const { return samples_; }
+  /// Forgets the recorded rows (once delivered); the grid goes on.
+  void clearSamples() { samples_.clear(); }
   /// x, y, vx, vy of the chosen grains in state s (the layout of TrajectorySample::values).
   std::vector<double> values(const State& s) const;
 

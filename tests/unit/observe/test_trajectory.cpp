@@ -33,6 +33,9 @@ TEST_CASE("The trajectory observer records x, y, vx, vy of its grains on its gri
   const auto& row = obs.samples()[1];
   CHECK(row.time == 0.5);
   CHECK(row.values == std::vector<double>{2.5, 4.0, 1.0, -2.0, 0.5, 0.0, 1.0, 0.0});
+  obs.clearSamples();  // delivered rows go; the grid does not restart
+  CHECK(obs.samples().empty());
+  CHECK(std::isinf(obs.nextSampleTime()));
 }
 
 TEST_CASE("A continued trajectory observer resumes after the last time it delivered", "[observe]") {
