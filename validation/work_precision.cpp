@@ -3,8 +3,10 @@ Case:        work-precision of the integrators, and their measured orders of con
 Question:    what final-state accuracy does each integrator buy per force evaluation and per
              second of wall time on a short pile run, and does each converge at its order?
 Reference:   GSL rk8pd (gsl_reference.hpp) at rtol 1e-13 (3 x 20 pile, chain) or 1e-12
-             (1196 grains), validated by reference_crosscheck to < 1e-10 sigma; model A with
-             eta = 0.95: Verlet dt = 1e-9 s (its own error about 1e-7 sigma)
+             (1196 grains), validated by reference_crosscheck to < 1e-10 sigma (model A with
+             eta = 0.95 at the default wall switch speed too: its C2 ramp leaves the force
+             continuous in velocity); model A eta = 0.95 with the literal switch
+             (model.wall_switch_speed = 0): Verlet dt = 1e-9 s (its own error about 1e-7 sigma)
 Integrators: Verlet dt = 1e-5 ... 1e-8 s (chain: 1.6e-5 ... 1.25e-7 s in steps of sqrt 2);
              ARKODE BOGACKI_SHAMPINE_4_2_3,
              DORMAND_PRINCE_7_4_5, VERNER_8_5_6, FEHLBERG_13_7_8 at rtol = 1e-3 ... 1e-10
@@ -13,8 +15,9 @@ Integrators: Verlet dt = 1e-5 ... 1e-8 s (chain: 1.6e-5 ... 1.25e-7 s in steps o
              1.6e-5 s halved 5 times). Quick mode: fewer pile points, the 3 x 20 pile only
 Problems:    pile: touching lattice, tilt 15 deg, random velocities in [-0.02, 0.02] m/s,
              2 ms (within the predictability time of reference_crosscheck), 3 x 20 pile and
-             (full) 1196 grains; model A eta = 0, model B e = 1, model B e = 0.75, and (full,
-             3 x 20) model A eta = 0.95.
+             (full) 1196 grains; model A eta = 0, model B e = 1, model B e = 0.75, model A
+             eta = 0.95 (default switch speed), and (full, 3 x 20) model A eta = 0.95 with
+             the literal switch.
              smooth chain: 20 grains in a row between the walls compressed to 0.97 sigma,
              gravity off, random x velocities in [-0.1, 0.1] m/s, 5 ms: no contact opens or
              closes, every force is analytic along the path; model A eta = 0, model B e = 1,
@@ -25,13 +28,13 @@ Metric:      max over grains of |r_i - r_i,ref| / sigma at the end; observed ord
              log(error) against log(h): chain, the 4 smallest h with error in [3e-13, 1e-6]
              sigma (the asymptotic end above round-off, ~2e-14 sigma); pile, every point with
              error in [1e-9, 1e-3] sigma (above the reference's error; [1e-6, 1e-2] for
-             eta = 0.95)
+             the literal switch)
 Pass if:     on the smooth chain every method's observed order is within 0.3 of its
              theoretical order (Verlet 2; tables 3, 5, 6, 8). On the pile the orders are
              reported, not asserted: Hertz delta^{3/2} onsets, the exp-6 force's kink at
-             d = sigma, the dashpot's jump at first contact and the wall's eta switch limit
-             the smoothness, and the observed order may fall below q
-Runtime:     quick about 7 s; full about 7 min on 2 shared cores
+             d = sigma, the dashpot's jump at first contact and the wall's literal eta
+             switch limit the smoothness, and the observed order may fall below q
+Runtime:     quick about 6 s; full 4 to 7 min on 2 shared cores
 */
 #include <algorithm>
 #include <cmath>
@@ -212,8 +215,10 @@ int main(int argc, char** argv) {
     };
     std::vector<PileSize> sizes = {{"3x20", {20, 19, 20}, 1e-13}};
     if (full) sizes.push_back({"1196", {300, 298, 300, 298}, 1e-12});
+    // Model A with eta = 0.95 at the default wall switch speed (the C2 ramp of
+    // docs/physics.md "Walls"): the force is continuous in velocity, so GSL converges.
     const std::vector<std::pair<std::string, ModelParams>> pileModels = {
-        {"A eta=0", modelA(0.0)}, {"B e=1", modelB(1.0)}, {"B e=0.75", modelB(0.75)}};
+        {"A eta=0", modelA(0.0)}, {"B e=1", modelB(1.0)}, {"B e=0.75", modelB(0.75)}, {"A eta=0.95", modelA(0.95)}};
     for (const PileSize& size : sizes) {
       for (const auto& [label, params] : pileModels) {
         Study s;
@@ -239,11 +244,13 @@ int main(int argc, char** argv) {
       }
     }
     if (full) {
-      // Model A with the wall's eta switch: error control grinds (cost ~ 1/rtol), so the
-      // sweeps stop at rtol 1e-7, and the reference is Verlet at 1e-9 s.
+      // Model A with the literal eta switch (model.wall_switch_speed = 0): error control
+      // grinds (cost ~ 1/rtol), so the sweeps stop at rtol 1e-7, and the reference is
+      // Verlet at 1e-9 s.
       Study s;
-      s.problem.name = "pile 3x20 A eta=0.95";
+      s.problem.name = "pile 3x20 A eta=0.95 literal switch";
       s.problem.model = modelA(0.95);
+      s.problem.model.wallSwitchSpeed = 0.0;
       s.problem.pile = perturbedLattice({20, 19, 20}, 0.02, 11);
       s.problem.tiltDeg = 15.0;
       s.problem.duration = kDuration;

@@ -72,6 +72,8 @@ void ObserveParams::validate() const {
                onsetDistance, "> 0 (diameters)");
   requireParam(std::isfinite(onsetQuantile) && onsetQuantile > 0 && onsetQuantile < 1,
                "observe.onset_quantile", onsetQuantile, "in (0, 1)");
+  requireParam(std::isfinite(trajectoryInterval) && trajectoryInterval > 0, "observe.trajectory_interval",
+               trajectoryInterval, "> 0 s");
 }
 
 void ProtocolParams::validate() const {
@@ -133,6 +135,8 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
       throw ConfigError(out.str());
     }
   }
+  observe::TrajectoryObserver(observe_.trajectoryGrains, observe_.trajectoryInterval, protocol_.tiltDuration,
+                              system_->grainCount());  // refuses a grain not in the pile
   integrator_ = makeIntegrator(integratorParams_);
   rule_ = observe_.surface.value_or(pile_.perfectLattice ? observe::SurfaceRule::Lattice
                                                          : observe::SurfaceRule::Geometric);
@@ -319,6 +323,7 @@ struct TiltProtocol::TiltRun {
   EventRoutes routes;
   observe::DisplacementObserver displacement;
   observe::RoughnessObserver roughness;
+  observe::TrajectoryObserver trajectory;
   observe::CompositeObserver observers;
   double arrestKinetic;  ///< kinetic energy of arrest [J]
   std::size_t deliveredDisplacements = 0, deliveredRoughness = 0;
@@ -359,7 +364,9 @@ TiltProtocol::TiltRun::TiltRun(const TiltProtocol& protocol, const TiltProgress&
       routes(events),
       displacement(tp.sets.surface, tp.start, displacementSettings(protocol.observe_, protocol.protocol_.tiltDuration)),
       roughness(tp.sets, tp.start, roughnessSettings(protocol.observe_, protocol.protocol_.tiltDuration)),
-      observers({&displacement, &roughness}),
+      trajectory(protocol.observe_.trajectoryGrains, protocol.observe_.trajectoryInterval,
+                 protocol.protocol_.tiltDuration, protocol.system_->grainCount()),
+      observers({&displacement, &roughness, &trajectory}),
       arrestKinetic(arrestEnergy(*protocol.system_, protocol.protocol_.arrestSpeed)) {}
 
 bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
@@ -373,6 +380,7 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
     run.displacement.restore(ps.tilt.displacement);
     run.roughness.restore(ps.tilt.roughness);
     integrator_->restore(ps.integrator, ps.state);
+    run.trajectory.skipThrough(ps.state.time);  // its rows up to the checkpoint were delivered
   }
   ps.integrator = {};
   integrator_->landAt(ps.tilt.tEnd);
@@ -476,6 +484,9 @@ void TiltProtocol::deliverRows(TiltRun& run, ProtocolSink& sink) const {
     const observe::RoughnessSample& row = rows[run.deliveredRoughness];
     sink.onRoughness(run.tiltDeg, row.time, row.roughness, row.surfaceWidth);
   }
+  for (const observe::TrajectorySample& row : run.trajectory.samples())
+    sink.onTrajectory(run.tiltDeg, row.time, run.trajectory.grains(), row.values);
+  run.trajectory.clearSamples();  // delivered: a long tilt holds one chunk's rows at most
 }
 
 double TiltProtocol::reportChunk(TiltRun& run, const ProtocolState& ps, ProtocolSink& sink) const {
