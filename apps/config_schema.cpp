@@ -250,6 +250,9 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(number("observe.onset_distance", FIELD(observe.onsetDistance), "sigma", leftOpen(0, 1e6), "onset: downslope displacement to pass"));
   s.push_back(number("observe.onset_quantile", FIELD(observe.onsetQuantile), "", open(0, 1),
                      "onset: fraction of surface grains that must pass it (0.5: the median)"));
+  s.push_back(number("observe.commencement_speed", FIELD(observe.commencementSpeed), "m/s", leftOpen(0, 1000),
+                     "t_aval: the last time before the onset's detection that the surface grains' onset_quantile downslope "
+                     "velocity rose through this speed (about 0.01 sqrt(g sigma))"));
   s.push_back(number("observe.bin_width", FIELD(binWidth), "m", leftOpen(0, 1),
                      "D(s) bin width (default " + formatNumber(kBinWidthRadiiModelA) + " r for model A, " +
                          formatNumber(kBinWidthRadiiModelB) + " r for model B)"));

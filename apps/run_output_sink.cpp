@@ -62,7 +62,7 @@ OutputSink::OutputSink(const fs::path& dir, const RunConfig& config, const model
   open(roughness_, run_files::kRoughness, "tilt_deg,time_s,W_m,top_width_m");
   open(energies_, run_files::kEnergies, "tilt_deg,time_s,kinetic_J,potential_J,filtered_roughness_m");
   open(tilts_, run_files::kTilts,
-       "tilt_deg,duration_s,arrested,onset,t_aval_s,t_W_s,W_min_m,roughness_minima,n_surface,n_top,"
+       "tilt_deg,duration_s,arrested,onset,t_aval_s,t_detect_s,t_W_s,W_min_m,roughness_minima,n_surface,n_top,"
        "surface_rule,steps,rhs_evaluations,rejected_steps,wall_s");
   log_.open(dir_ / "log.txt", append);
   if (config.output.snapshots) fs::create_directories(dir_ / "snapshots");
@@ -123,7 +123,7 @@ void OutputSink::onEnergy(double tiltDeg, double t, double kinetic, double poten
 
 void OutputSink::onOnset(double tiltDeg, const State& s) {
   std::ostringstream out;
-  out << "onset at tilt " << tiltDeg << " deg, t = " << s.time << " s";
+  out << "onset detected at tilt " << tiltDeg << " deg, t = " << s.time << " s";
   log(out.str());
   writeSnapshot("onset_" + tiltTag(tiltDeg), s, tiltDeg);
 }
@@ -135,6 +135,7 @@ void OutputSink::onTiltEnd(const protocol::TiltResult& r, const State& s) {
     minima += toString(t);
   }
   tilts_ << r.tiltDeg << ',' << r.duration << ',' << int(r.arrested) << ',' << int(r.onset) << ','
+         << (r.onset ? toString(r.commencementTime) : "") << ','
          << (r.onset ? toString(r.onsetTime) : "") << ','
          << (r.hasRoughnessMinimum ? toString(r.roughnessMinimumTime) : "") << ','
          << (r.hasRoughnessMinimum ? toString(r.roughnessMinimumValue) : "") << ',' << minima << ','

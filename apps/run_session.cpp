@@ -93,6 +93,10 @@ nlohmann::json headerSummary(const RunConfig& config, const model::Pile& pile, c
   summary["onset_criterion"] = "quantile " + std::to_string(config.observe.onsetQuantile) +
                                " of the surface grains' downslope displacement exceeds " +
                                std::to_string(config.observe.onsetDistance) + " sigma";
+  summary["commencement_rule"] = "t_aval: the last time before the detection that the quantile " +
+                                 std::to_string(config.observe.onsetQuantile) +
+                                 " of the surface grains' downslope velocity rose through " +
+                                 std::to_string(config.observe.commencementSpeed) + " m/s (0 if none: moving since the tilt began)";
   if (config.model.type == ModelType::B) {
     summary["model_b"] = {{"damping_rate_per_s", protocol.system().dampingRate()},
                           {"tsuji_coefficient", protocol.system().tsujiCoefficient()}};
@@ -129,7 +133,8 @@ void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
                         {"final_kinetic_energy_J", t.finalKineticEnergy},
                         {"work", statsJson(t.work)},
                         {"wall_s", t.wallSeconds}};
-    j["t_aval_s"] = t.onset ? nlohmann::json(t.onsetTime) : nlohmann::json(nullptr);
+    j["t_aval_s"] = t.onset ? nlohmann::json(t.commencementTime) : nlohmann::json(nullptr);
+    j["t_detect_s"] = t.onset ? nlohmann::json(t.onsetTime) : nlohmann::json(nullptr);
     j["t_W_s"] = t.hasRoughnessMinimum ? nlohmann::json(t.roughnessMinimumTime) : nlohmann::json(nullptr);
     tilts.push_back(j);
   }
@@ -142,6 +147,8 @@ void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
   summary["avalanche"] = result.avalanche;
   summary["theta_aval_deg"] = result.avalanche ? nlohmann::json(result.avalancheTiltDeg) : nlohmann::json(nullptr);
   summary["t_aval_s"] = result.avalanche ? nlohmann::json(result.avalancheTime) : nlohmann::json(nullptr);
+  summary["t_detect_s"] = result.avalanche && !result.tilts.empty() ? nlohmann::json(result.tilts.back().onsetTime)
+                                                                    : nlohmann::json(nullptr);
   const auto& last = result.tilts.empty() ? protocol::TiltResult{} : result.tilts.back();
   summary["t_W_at_aval_s"] = result.avalanche && last.hasRoughnessMinimum
                                  ? nlohmann::json(last.roughnessMinimumTime) : nlohmann::json(nullptr);
@@ -197,7 +204,8 @@ nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunD
     sink.flushAll();
     RunDirectory(dir).writeSummary(summary);
     if (result.avalanche)
-      out << "avalanche at " << result.avalancheTiltDeg << " deg, t_aval = " << result.avalancheTime << " s";
+      out << "avalanche at " << result.avalancheTiltDeg << " deg, t_aval = " << result.avalancheTime
+          << " s (detected at " << result.tilts.back().onsetTime << " s)";
     else
       out << "no avalanche up to " << config.protocol.tiltMaxDeg << " deg";
     out << "; " << result.work.steps << " steps, " << result.wallSeconds << " s wall; outputs in "

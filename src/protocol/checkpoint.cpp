@@ -76,6 +76,8 @@ class Encoder {
     boolean(r.arrested);
     boolean(r.onset);
     f64(r.onsetTime);
+    f64(r.commencementTime);
+    boolean(r.commencementCrossed);
     f64s(r.roughnessMinima);
     f64(r.roughnessMinimumTime);
     f64(r.roughnessMinimumValue);
@@ -164,6 +166,8 @@ class Decoder {
     r.arrested = boolean();
     r.onset = boolean();
     r.onsetTime = f64();
+    r.commencementTime = f64();
+    r.commencementCrossed = boolean();
     r.roughnessMinima = f64s("the roughness minima");
     r.roughnessMinimumTime = f64();
     r.roughnessMinimumValue = f64();

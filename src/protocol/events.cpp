@@ -27,6 +27,22 @@ double OnsetCriterion::operator()(const double* y) const {
   return scratch_[rank_] - distance_;
 }
 
+CommencementCriterion::CommencementCriterion(std::vector<std::size_t> grains, std::size_t grainCount, double speed,
+                                             double quantile)
+    : grains_(std::move(grains)), grainCount_(grainCount), speed_(speed), scratch_(grains_.size()) {
+  if (grains_.empty()) throw ConfigError("commencement criterion: no surface grains to watch");
+  requireParam(quantile > 0 && quantile < 1, "observe.onset_quantile", quantile, "in (0, 1)");
+  requireParam(speed > 0, "observe.commencement_speed", speed, "> 0 m/s");
+  rank_ = std::size_t(std::floor(quantile * double(grains_.size() - 1)));
+}
+
+double CommencementCriterion::operator()(const double* y) const {
+  const double* vx = y + 2 * grainCount_;
+  for (std::size_t k = 0; k < grains_.size(); ++k) scratch_[k] = vx[grains_[k]];
+  std::nth_element(scratch_.begin(), scratch_.begin() + long(rank_), scratch_.end());
+  return scratch_[rank_] - speed_;
+}
+
 FilteredRoughness::FilteredRoughness(const observe::SurfaceSets& sets, std::size_t grainCount,
                                      RoughnessSignal signal, double filterTime)
     : grains_(signal == RoughnessSignal::SurfaceWidth ? sets.surface : sets.topLayers),
@@ -43,24 +59,28 @@ double FilteredRoughness::signal(const double* y) const {
 }
 
 namespace {
-constexpr TiltEvent kTiltEvents[] = {TiltEvent::Onset, TiltEvent::RoughnessMinimum};
+constexpr TiltEvent kTiltEvents[] = {TiltEvent::Onset, TiltEvent::RoughnessMinimum, TiltEvent::Commencement};
 }  // namespace
 
 const char* eventName(TiltEvent event) {
   switch (event) {
     case TiltEvent::Onset: return "onset";
     case TiltEvent::RoughnessMinimum: return "roughness_minimum";
+    case TiltEvent::Commencement: return "commencement";
   }
   return "";
 }
 
 double neverZero(double g) { return g == 0.0 ? std::numeric_limits<double>::denorm_min() : g; }
 
-integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered) {
+integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered,
+                                    const CommencementCriterion& commencement) {
   integrate::EventDetector events;
   events.add({eventName(TiltEvent::Onset), +1, true, [&onset](double, const double* y) { return neverZero(onset(y)); }});
   events.add({eventName(TiltEvent::RoughnessMinimum), +1, true,
               [&filtered](double, const double* y) { return neverZero(filtered.minimumFunction(y)); }});
+  events.add({eventName(TiltEvent::Commencement), +1, false,
+              [&commencement](double, const double* y) { return neverZero(commencement(y)); }});
   return events;
 }
 

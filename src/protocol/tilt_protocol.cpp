@@ -72,6 +72,8 @@ void ObserveParams::validate() const {
                onsetDistance, "> 0 (diameters)");
   requireParam(std::isfinite(onsetQuantile) && onsetQuantile > 0 && onsetQuantile < 1,
                "observe.onset_quantile", onsetQuantile, "in (0, 1)");
+  requireParam(std::isfinite(commencementSpeed) && commencementSpeed > 0 && commencementSpeed <= 1000,
+               "observe.commencement_speed", commencementSpeed, "in (0, 1000] m/s");
 }
 
 void ProtocolParams::validate() const {
@@ -314,6 +316,7 @@ struct TiltProtocol::TiltRun {
   FilteredRoughness filtered;
   integrate::SystemDynamics dynamics;  ///< the System plus dz/dt of the filtered roughness
   OnsetCriterion onset;
+  CommencementCriterion commencement;
   integrate::EventDetector events;
   EventRoutes routes;
   observe::DisplacementObserver displacement;
@@ -354,7 +357,9 @@ TiltProtocol::TiltRun::TiltRun(const TiltProtocol& protocol, const TiltProgress&
       dynamics(*protocol.engine_, 1, [this](double, const double* y, double* zDot) { zDot[0] = filtered.rate(y); }),
       onset(tp.sets.surface, tp.start, protocol.observe_.onsetDistance * protocol.grainDiameter(),
             protocol.observe_.onsetQuantile),
-      events(tiltEvents(onset, filtered)),
+      commencement(tp.sets.surface, protocol.system_->grainCount(), protocol.observe_.commencementSpeed,
+                   protocol.observe_.onsetQuantile),
+      events(tiltEvents(onset, filtered, commencement)),
       routes(events),
       displacement(tp.sets.surface, tp.start, displacementSettings(protocol.observe_, protocol.protocol_.tiltDuration)),
       roughness(tp.sets, tp.start, roughnessSettings(protocol.observe_, protocol.protocol_.tiltDuration)),
@@ -449,10 +454,17 @@ void TiltProtocol::handleEvents(TiltRun& run, ProtocolState& ps, ProtocolSink& s
         }
         break;
       }
+      case TiltEvent::Commencement:
+        // The last upward crossing before the detection is t_aval; later ones do not count.
+        if (result.onset) break;
+        result.commencementTime = e.time;
+        result.commencementCrossed = true;
+        break;
       case TiltEvent::Onset:
         if (result.onset) break;  // the first onset counts
         result.onset = true;
         result.onsetTime = e.time;
+        if (!result.commencementCrossed) result.commencementTime = 0.0;  // moving since the tilt began
         ps.tilt.tEnd = std::min(protocol_.tiltDuration, e.time + protocol_.postOnsetTime);
         integrator_->landAt(ps.tilt.tEnd);
         sink.onDisplacements(run.tiltDeg, e.time, "onset", ps.tilt.sets.surface, run.displacement.current(ps.state));
@@ -515,7 +527,7 @@ bool TiltProtocol::finishTilt(TiltRun& run, ProtocolState& ps, ProtocolSink& sin
   if (result.onset) {
     ps.result.avalanche = true;
     ps.result.avalancheTiltDeg = run.tiltDeg;
-    ps.result.avalancheTime = result.onsetTime;
+    ps.result.avalancheTime = result.commencementTime;
   }
   ps.stage = result.onset || number >= tiltCount() ? Stage::Finished : Stage::BetweenTilts;
   resetStageCounters(ps);

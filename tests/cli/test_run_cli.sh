@@ -25,6 +25,11 @@ assert s['status'] == 'completed', s['status']
 for key in ('grainpile_version', 'git_revision', 'seed', 'config', 'integrator', 'tilts', 'wall_s'):
     assert key in s, key
 assert s['config']['pile']['layers'] == [40, 39, 40, 39]
+# The onset: detected (t_detect) after its commencement (t_aval), both recorded, in tilts.csv too.
+assert s['avalanche'] and 0.0 <= s['t_aval_s'] <= s['t_detect_s'], (s['t_aval_s'], s['t_detect_s'])
+assert 'commencement_rule' in s
+last = [t for t in s['tilts'] if t['onset']][-1]
+assert (last['t_aval_s'], last['t_detect_s']) == (s['t_aval_s'], s['t_detect_s'])
 assert s['config']['protocol']['tilt_start'] == 22.0
 tilts = rows('tilts.csv')
 assert len(tilts) == len(s['tilts']) >= 1

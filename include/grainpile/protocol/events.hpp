@@ -54,6 +54,27 @@ class OnsetCriterion {
   mutable std::vector<double> scratch_;
 };
 
+/**
+ * Commencement: g(y) = Q_q{ vx_i : i surface } - v_c, the q-quantile of the surface grains'
+ * downslope velocities minus the commencement speed. Its upward crossings are the times the
+ * surface layer left rest; the last one before the onset's detection is t_aval.
+ */
+class CommencementCriterion {
+ public:
+  /// @param grains the surface grains; @param grainCount N of the states y
+  /// @param speed v_c [m/s]; @param quantile q in (0, 1)
+  CommencementCriterion(std::vector<std::size_t> grains, std::size_t grainCount, double speed, double quantile);
+  /// g(y) [m/s]. Not thread-safe (uses a scratch buffer).
+  double operator()(const double* y) const;
+
+ private:
+  std::vector<std::size_t> grains_;
+  std::size_t grainCount_;
+  double speed_;
+  std::size_t rank_;
+  mutable std::vector<double> scratch_;
+};
+
 class FilteredRoughness {
  public:
   /// @param sets the grains: surface for SurfaceWidth, topLayers for Eq6
@@ -77,9 +98,10 @@ class FilteredRoughness {
 };
 
 /// The events of a tilt.
-enum class TiltEvent { Onset, RoughnessMinimum };
+enum class TiltEvent { Onset, RoughnessMinimum, Commencement };
 
-/// The name of the event's function in an EventDetector: "onset", "roughness_minimum".
+/// The name of the event's function in an EventDetector: "onset", "roughness_minimum",
+/// "commencement".
 const char* eventName(TiltEvent event);
 
 /// g, or the smallest positive double where g is exactly 0 (+0 or -0).
@@ -87,10 +109,11 @@ double neverZero(double g);
 
 /**
  * The detector of a tilt: onset and roughness minimum (through neverZero), upward crossings,
- * each stopping advance(). The functions refer to onset and filtered, which must outlive the
- * detector.
+ * each stopping advance(); and commencement, upward crossings reported without stopping.
+ * The functions refer to onset, filtered and commencement, which must outlive the detector.
  */
-integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered);
+integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered,
+                                    const CommencementCriterion& commencement);
 
 /// Which TiltEvent each function of an EventDetector is, looked up once by name.
 class EventRoutes {

@@ -102,6 +102,10 @@ struct ObserveParams {
   double filterTime = 0.005;        ///< tau_f of the filtered roughness [s]
   double onsetDistance = 1.0;       ///< onset displacement, in units of sigma
   double onsetQuantile = 0.5;       ///< fraction of surface grains that must have moved
+  /// Commencement speed v_c [m/s]: t_aval is the last time before the onset's detection at
+  /// which the surface grains' onset_quantile downslope velocity rose through v_c (about
+  /// 0.01 sqrt(g sigma) for the paper's grains).
+  double commencementSpeed = 1.4e-3;
   void validate() const;
 };
 
@@ -128,7 +132,12 @@ struct TiltResult {
   double duration = 0.0;         ///< simulated time of this tilt [s]
   bool arrested = false;         ///< ended because motion was arrested
   bool onset = false;            ///< the layer-sliding event fired
-  double onsetTime = 0.0;        ///< t_aval [s] (valid when onset)
+  double onsetTime = 0.0;        ///< t_detect: when the onset criterion fired [s] (valid when onset)
+  /// t_aval, the commencement [s]: the last upward crossing of the commencement speed before
+  /// the detection (docs/physics.md "Events"); 0 when there was none (moving since the tilt
+  /// began). Before the onset: the last crossing so far.
+  double commencementTime = 0.0;
+  bool commencementCrossed = false;  ///< an upward crossing located commencementTime
   std::vector<double> roughnessMinima;  ///< times of the filtered roughness minima [s]
   double roughnessMinimumTime = 0.0;    ///< t_W: time of the lowest minimum [s] (if any)
   double roughnessMinimumValue = 0.0;   ///< filtered roughness there [m]

@@ -82,6 +82,27 @@ TEST_CASE("The onset fires when the median surface grain has moved one diameter 
   CHECK_THAT(found[0], WithinAbs(found[1], 1e-4));  // within one Verlet step of each other
 }
 
+TEST_CASE("The commencement is where the median surface velocity rises through v_c", "[protocol]") {
+  // Five grains start moving upslope at -0.01 m/s and accelerate downslope at 1, 2, 3, 4 and
+  // 5 m/s^2: the median (3 m/s^2) passes v_c = 1.4e-3 m/s at (0.01 + v_c) / 3 s, before the
+  // median displacement passes d. Two fast grains (a wall collapse) cannot advance it.
+  State start(5);
+  start.velX() << -0.01, -0.01, -0.01, -0.01, -0.01;
+  const double vc = 1.4e-3;
+  const protocol::CommencementCriterion commencement({0, 1, 2, 3, 4}, 5, vc, 0.5);
+  const Prescribed dyn({1, 2, 3, 4, 5}, {0, 0, 0, 0, 0}, nullptr);
+  for (auto& integrator : bothIntegrators(1e-4)) {
+    const double t = firstEvent(*integrator, dyn, start, 0.1, [&](double, const double* y) { return commencement(y); });
+    CHECK_THAT(t, WithinAbs((0.01 + vc) / 3.0, 1e-7));
+  }
+  const Prescribed collapse({100, 100, 0.5, 0.5, 0.5}, {0, 0, 0, 0, 0}, nullptr);
+  for (auto& integrator : bothIntegrators(1e-4)) {
+    const double t = firstEvent(*integrator, collapse, start, 0.5, [&](double, const double* y) { return commencement(y); });
+    CHECK_THAT(t, WithinAbs((0.01 + vc) / 0.5, 1e-7));
+  }
+  CHECK_THROWS_WITH(protocol::CommencementCriterion({0}, 5, 0.0, 0.5), Catch::Contains("observe.commencement_speed"));
+}
+
 TEST_CASE("A few fast grains at a wall do not fire the onset", "[protocol]") {
   // Two of five grains race away (a local collapse); the median moves at 0.5 m/s^2.
   const double d = 2e-3;
@@ -156,16 +177,23 @@ TEST_CASE("Tilt events are told apart by name, whatever the order of the functio
   const protocol::OnsetCriterion onset(sets.surface, start, d, 0.5);
   const Prescribed dyn({2, 2}, {2 * b, -2 * b}, &filter);
 
+  // Both grains move downslope at 2 m/s^2 from rest: the commencement speed is passed at
+  // v_c / 2 m/s^2 = 0.7 ms, a crossing reported without stopping.
+  const protocol::CommencementCriterion commencement(sets.surface, 2, 1.4e-3, 0.5);
   integrate::EventDetector reversed;  // the protocol's functions, added the other way round
+  reversed.add({"commencement", +1, false, [&](double, const double* y) { return commencement(y); }});
   reversed.add({"roughness_minimum", +1, true, [&](double, const double* y) { return filter.minimumFunction(y); }});
   reversed.add({"onset", +1, true, [&](double, const double* y) { return onset(y); }});
-  REQUIRE(protocol::EventRoutes(reversed)(integrate::Event{0.0, 0, +1}) == protocol::TiltEvent::RoughnessMinimum);
-  const integrate::EventDetector standard = protocol::tiltEvents(onset, filter);
+  REQUIRE(protocol::EventRoutes(reversed)(integrate::Event{0.0, 1, +1}) == protocol::TiltEvent::RoughnessMinimum);
+  const integrate::EventDetector standard = protocol::tiltEvents(onset, filter, commencement);
   REQUIRE(standard.functions().front().name == "onset");
 
   for (auto& integrator : bothIntegrators(1e-4)) {
-    const auto found = routedEvents(*integrator, dyn, start, 0.1, reversed);
-    REQUIRE(found.size() == 2);
+    auto found = routedEvents(*integrator, dyn, start, 0.1, reversed);
+    REQUIRE(found.size() == 3);
+    CHECK(found[0].first == protocol::TiltEvent::Commencement);
+    CHECK_THAT(found[0].second, WithinAbs(0.7e-3, 1e-7));
+    found.erase(found.begin());
     CHECK(found[0].first == protocol::TiltEvent::Onset);
     CHECK_THAT(found[0].second, WithinAbs(0.02, 1e-7));  // tolerance as for the onset above
     CHECK(found[1].first == protocol::TiltEvent::RoughnessMinimum);
@@ -174,9 +202,10 @@ TEST_CASE("Tilt events are told apart by name, whatever the order of the functio
   // The same events from the protocol's own detector, in its order.
   for (auto& integrator : bothIntegrators(1e-4)) {
     const auto found = routedEvents(*integrator, dyn, start, 0.1, standard);
-    REQUIRE(found.size() == 2);
-    CHECK(found[0].first == protocol::TiltEvent::Onset);
-    CHECK(found[1].first == protocol::TiltEvent::RoughnessMinimum);
+    REQUIRE(found.size() == 3);
+    CHECK(found[0].first == protocol::TiltEvent::Commencement);
+    CHECK(found[1].first == protocol::TiltEvent::Onset);
+    CHECK(found[2].first == protocol::TiltEvent::RoughnessMinimum);
   }
 }
 
