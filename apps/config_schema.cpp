@@ -275,6 +275,9 @@ std::vector<KeySpec> buildSchema() {
   }
   s.push_back(number("observe.trajectory_interval", FIELD(observe.trajectoryInterval), "s", closed(1e-9, 1e4),
                      "sample grid of trajectory.csv (from each tilt's start); the rows per tilt within the run's budget"));
+  s.push_back(number("observe.commencement_speed", FIELD(observe.commencementSpeed), "m/s", leftOpen(0, 1000),
+                     "t_aval: the last time before the onset's detection that the surface grains' onset_quantile downslope "
+                     "velocity rose through this speed (about 0.01 sqrt(g sigma))"));
   s.push_back(number("observe.bin_width", FIELD(binWidth), "m", leftOpen(0, 1),
                      "D(s) bin width (default " + formatNumber(kBinWidthRadiiModelA) + " r for model A, " +
                          formatNumber(kBinWidthRadiiModelB) + " r for model B)"));

@@ -36,6 +36,11 @@ p = s['settled_pile']
 assert p['grains'] == 154 and p['box_width_sigma'] == 40.0 and p['layers'] == 4, p
 assert 0.5 < p['top_layer_occupancy'] <= 1.0 and 0.75 < p['packing_fraction'] < 0.9069, p
 assert all(isinstance(t['started_from_rest'], bool) and t['start_kinetic_energy_J'] >= 0 for t in s['tilts'])
+# The onset: detected (t_detect) after its commencement (t_aval), both recorded, in tilts.csv too.
+assert s['avalanche'] and 0.0 <= s['t_aval_s'] <= s['t_detect_s'], (s['t_aval_s'], s['t_detect_s'])
+assert 'commencement_rule' in s
+last = [t for t in s['tilts'] if t['onset']][-1]
+assert (last['t_aval_s'], last['t_detect_s']) == (s['t_aval_s'], s['t_detect_s'])
 assert s['config']['protocol']['tilt_start'] == 22.0
 tilts = rows('tilts.csv')
 assert len(tilts) == len(s['tilts']) >= 1
