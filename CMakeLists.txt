@@ -132,6 +132,32 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/grainpileConfigVersion.cmak
 install(FILES ${CMAKE_BINARY_DIR}/grainpileConfig.cmake
   ${CMAKE_BINARY_DIR}/grainpileConfigVersion.cmake DESTINATION ${GRAINPILE_INSTALL_CMAKEDIR})
 
+# Optional: the Python module `grainpile` (python/, docs/python.md), built with pybind11 for
+# one named interpreter (default Debian's /usr/bin/python3, not whatever python3 comes first on
+# the PATH) with its NumPy. ON when pybind11 and that interpreter's headers and NumPy are found.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python interpreter the module is built for and tested with")
+endif()
+find_package(Python3 3.8 QUIET COMPONENTS Interpreter Development.Module NumPy)
+set(GRAINPILE_PYTHON_DEFAULT OFF)
+if(Python3_FOUND)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(pybind11_FOUND)
+    set(GRAINPILE_PYTHON_DEFAULT ON)
+  endif()
+endif()
+option(GRAINPILE_PYTHON "Build the Python module (python/) when pybind11 is found" ${GRAINPILE_PYTHON_DEFAULT})
+if(GRAINPILE_PYTHON)
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+    message(FATAL_ERROR "GRAINPILE_PYTHON needs pybind11 and ${Python3_EXECUTABLE} with its headers and NumPy "
+                        "(Debian: pybind11-dev python3-dev python3-numpy)")
+  endif()
+  # The module links both libraries into a shared object.
+  set_target_properties(grainpile grainpile_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)
+else()
+  message(STATUS "Python module: not built (pybind11 or ${Python3_EXECUTABLE} with headers and NumPy not found)")
+endif()
+
 if(GRAINPILE_FUZZ)
   add_subdirectory(fuzz)
 endif()
@@ -150,4 +176,9 @@ if(GRAINPILE_BUILD_TESTS)
   if(EXISTS ${CMAKE_SOURCE_DIR}/validation/CMakeLists.txt)
     add_subdirectory(validation)
   endif()
+endif()
+
+# After the tests: python/ registers its pytest files and examples with ctest.
+if(GRAINPILE_PYTHON)
+  add_subdirectory(python)
 endif()

@@ -110,40 +110,6 @@ nlohmann::json headerSummary(const RunConfig& config, const model::Pile& pile, c
   return summary;
 }
 
-/// The results so far (all of them once the run has completed).
-void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
-  nlohmann::json tilts = nlohmann::json::array();
-  for (const auto& t : result.tilts) {
-    nlohmann::json j = {{"tilt_deg", t.tiltDeg},
-                        {"duration_s", t.duration},
-                        {"arrested", t.arrested},
-                        {"onset", t.onset},
-                        {"surface_grains", t.surfaceGrains},
-                        {"top_layer_grains", t.topLayerGrains},
-                        {"roughness_minima_s", t.roughnessMinima},
-                        {"final_kinetic_energy_J", t.finalKineticEnergy},
-                        {"work", statsJson(t.work)},
-                        {"wall_s", t.wallSeconds}};
-    j["t_aval_s"] = t.onset ? nlohmann::json(t.onsetTime) : nlohmann::json(nullptr);
-    j["t_W_s"] = t.hasRoughnessMinimum ? nlohmann::json(t.roughnessMinimumTime) : nlohmann::json(nullptr);
-    tilts.push_back(j);
-  }
-  summary["settle"] = {{"duration_s", result.settle.duration},
-                       {"arrested", result.settle.arrested},
-                       {"kinetic_energy_J", result.settle.kineticEnergy},
-                       {"work", statsJson(result.settle.work)},
-                       {"wall_s", result.settle.wallSeconds}};
-  summary["tilts"] = tilts;
-  summary["avalanche"] = result.avalanche;
-  summary["theta_aval_deg"] = result.avalanche ? nlohmann::json(result.avalancheTiltDeg) : nlohmann::json(nullptr);
-  summary["t_aval_s"] = result.avalanche ? nlohmann::json(result.avalancheTime) : nlohmann::json(nullptr);
-  const auto& last = result.tilts.empty() ? protocol::TiltResult{} : result.tilts.back();
-  summary["t_W_at_aval_s"] = result.avalanche && last.hasRoughnessMinimum
-                                 ? nlohmann::json(last.roughnessMinimumTime) : nlohmann::json(nullptr);
-  summary["work"] = statsJson(result.work);
-  summary["wall_s"] = result.wallSeconds;
-}
-
 /// Records a failure in summary.json; when summary.json itself cannot be written, says so on
 /// stderr (the previous summary.json is kept).
 void writeFailedSummary(const fs::path& dir, nlohmann::json& summary, const std::string& error) {
@@ -262,6 +228,39 @@ void restoreCheckpoint(const fs::path& dir, const CheckpointChoice& choice) {
 }
 
 }  // namespace
+
+void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
+  nlohmann::json tilts = nlohmann::json::array();
+  for (const auto& t : result.tilts) {
+    nlohmann::json j = {{"tilt_deg", t.tiltDeg},
+                        {"duration_s", t.duration},
+                        {"arrested", t.arrested},
+                        {"onset", t.onset},
+                        {"surface_grains", t.surfaceGrains},
+                        {"top_layer_grains", t.topLayerGrains},
+                        {"roughness_minima_s", t.roughnessMinima},
+                        {"final_kinetic_energy_J", t.finalKineticEnergy},
+                        {"work", statsJson(t.work)},
+                        {"wall_s", t.wallSeconds}};
+    j["t_aval_s"] = t.onset ? nlohmann::json(t.onsetTime) : nlohmann::json(nullptr);
+    j["t_W_s"] = t.hasRoughnessMinimum ? nlohmann::json(t.roughnessMinimumTime) : nlohmann::json(nullptr);
+    tilts.push_back(j);
+  }
+  summary["settle"] = {{"duration_s", result.settle.duration},
+                       {"arrested", result.settle.arrested},
+                       {"kinetic_energy_J", result.settle.kineticEnergy},
+                       {"work", statsJson(result.settle.work)},
+                       {"wall_s", result.settle.wallSeconds}};
+  summary["tilts"] = tilts;
+  summary["avalanche"] = result.avalanche;
+  summary["theta_aval_deg"] = result.avalanche ? nlohmann::json(result.avalancheTiltDeg) : nlohmann::json(nullptr);
+  summary["t_aval_s"] = result.avalanche ? nlohmann::json(result.avalancheTime) : nlohmann::json(nullptr);
+  const auto& last = result.tilts.empty() ? protocol::TiltResult{} : result.tilts.back();
+  summary["t_W_at_aval_s"] = result.avalanche && last.hasRoughnessMinimum
+                                 ? nlohmann::json(last.roughnessMinimumTime) : nlohmann::json(nullptr);
+  summary["work"] = statsJson(result.work);
+  summary["wall_s"] = result.wallSeconds;
+}
 
 model::Pile buildRunPile(const RunConfig& config, const std::optional<fs::path>& initialStateOverride) {
   if (config.initialState.empty()) return model::buildPile(config.pile, config.model.grain);

@@ -59,6 +59,10 @@ nlohmann::json runToDirectory(const RunConfig& config, const std::filesystem::pa
  */
 nlohmann::json resumeDirectory(const std::filesystem::path& dir, const RunDirectoryOptions& options);
 
+/// The results of a run as summary.json records them (settle, tilts, avalanche, t_aval, work,
+/// wall time), set into summary; the Python module's in-memory run returns the same.
+void fillResults(nlohmann::json& summary, const protocol::RunResult& result);
+
 /**
  * The pile a run starts from: the lattice of config.pile, or the state file
  * (pile.initial_state, or initialStateOverride when given: a resumed run reads the copy in

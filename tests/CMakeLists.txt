@@ -75,6 +75,10 @@ if(TARGET grainpile_app)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_SOURCE_DIR}
       ${CMAKE_BINARY_DIR} ${CMAKE_COMMAND} ${CMAKE_CXX_COMPILER} "${CMAKE_CXX_COMPILER_LAUNCHER}")
   set_tests_properties(install_downstream PROPERTIES TIMEOUT 600)
+  # With the Python module: `import grainpile` from the moved prefix, by the module's interpreter.
+  if(GRAINPILE_PYTHON)
+    set_tests_properties(install_downstream PROPERTIES ENVIRONMENT "GRAINPILE_MODULE_PYTHON=${Python3_EXECUTABLE}")
+  endif()
 endif()
 
 # The configuration schema: every key a message names is in it, and docs/keys.md is what

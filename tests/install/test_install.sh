@@ -82,6 +82,30 @@ else
   echo "note: no python3 with matplotlib; the installed plot is not run"
 fi
 
+# --- the Python module from the moved prefix (when built: GRAINPILE_MODULE_PYTHON names its
+# interpreter), with PYTHONPATH the prefix's site directory -----------------------------------
+if [[ -n "${GRAINPILE_MODULE_PYTHON:-}" ]]; then
+  site=$(cd "$prefix" && ls -d lib/python3*/*-packages 2>/dev/null | head -n 1)
+  if [[ -z "$site" || ! -f "$prefix/$site/grainpile/__init__.py" ]]; then
+    fail "the Python package is not installed in lib/python3*/*-packages/grainpile"
+  elif PYTHONPATH="$prefix/$site" PYTHONDONTWRITEBYTECODE=1 "$GRAINPILE_MODULE_PYTHON" - "$prefix" >py.log 2>&1 <<'PY'
+import os, sys
+import grainpile
+assert grainpile.__file__.startswith(sys.argv[1] + "/"), grainpile.__file__
+cfg = grainpile.Config(**{"pile.layers": [10, 9, 10], "protocol.settle_time": 0.02, "protocol.tilt_start": 30.0,
+                          "protocol.t_max": 0.02, "protocol.min_time": 0.01, "protocol.post_onset_time": 0.01})
+summary = grainpile.run(cfg, out="pyrun")
+assert summary["status"] == "completed", summary["status"]
+assert grainpile.read_run("pyrun")["summary"]["grains"] == 29
+print("import grainpile from", os.path.dirname(grainpile.__file__), "ran", summary["result_line"])
+PY
+  then
+    echo "ok: $(tail -n 1 py.log)"
+  else
+    fail "import grainpile from the moved prefix ($site): $(tail -n 5 py.log)"
+  fi
+fi
+
 # --- a downstream project against the moved prefix ---------------------------------------
 configure=("$cmake" -S "$src/tests/install/downstream" -B "$work/downstream"
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CXX_COMPILER="$cxx")

@@ -1,0 +1,75 @@
+"""The integrators over a system: advance(t), work counters, the ARKODE tables."""
+import numpy as np
+import pytest
+
+import grainpile
+from conftest import SMALL
+from test_model import free_grains
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return grainpile.Config(**SMALL)
+
+
+def test_verlet_free_fall_is_exact_and_counts_its_work(cfg):
+    system, state = free_grains(cfg, 10.0)
+    x0, v0 = state.positions.copy(), state.velocities.copy()
+    verlet = grainpile.verlet(system, state, dt=1e-4)
+    r = verlet.advance(0.01)
+    assert r["reason"] == "end"
+    assert state.time == 0.01
+    assert verlet.stats["steps"] == 100 and verlet.stats["rhs_evaluations"] == 101
+    assert r["work"] == verlet.stats
+    g = np.array(system.gravity)
+    t = 0.01
+    assert np.allclose(state.positions, x0 + v0 * t + 0.5 * g * t * t, rtol=1e-12, atol=1e-15)
+    assert np.allclose(state.velocities, v0 + g * t, rtol=1e-12, atol=1e-15)
+    assert verlet.describe().startswith("verlet") and verlet.order == 2
+
+
+def test_arkode_tables_by_name(cfg):
+    tables = grainpile.arkode_tables()
+    assert "ARKODE_DORMAND_PRINCE_7_4_5" in tables and "ARKODE_VERNER_8_5_6" in tables
+    system, state = free_grains(cfg, 10.0)
+    assert grainpile.arkode(system, state, table="VERNER_8_5_6").order == 6
+    assert grainpile.arkode(system, state, table="ARKODE_BOGACKI_SHAMPINE_4_2_3").order == 3
+    with pytest.raises(grainpile.ConfigError, match="DORMAND_PRINCE_7_4_5"):
+        grainpile.arkode(system, state, table="NO_SUCH_TABLE")
+
+
+def test_arkode_on_the_pile_conserves_what_it_should(cfg):
+    """Settling pile (model A with eta: dissipative): ARKODE's energy never rises by more than
+    its tolerance allows; the counters add up."""
+    system = grainpile.System(cfg)
+    system.tilt_deg = 0.0
+    state = system.pile.initial_state()
+    e0 = system.energies(state)["total"]
+    ark = grainpile.arkode(system, state, rtol=1e-8)
+    ark.advance(0.002)
+    s = ark.stats
+    assert s["steps"] > 0 and s["rhs_evaluations"] >= 6 * s["steps"]
+    assert system.energies(state)["total"] <= e0 + 1e-7 * abs(e0)
+
+
+def test_integrator_from_config_is_the_runs(cfg):
+    system = grainpile.System(cfg)
+    state = system.pile.initial_state()
+    it = grainpile.integrator(cfg, system, state)
+    assert it.describe() == grainpile.verlet(system, state, dt=5e-7).describe()
+    with pytest.raises(grainpile.ConfigError, match="integrator.dt"):  # Verlet's step only
+        grainpile.Config(**{"integrator.method": "arkode", "integrator.dt": 1e-6})
+
+
+def test_two_integrators_have_their_own_engines(cfg):
+    """The same start advanced twice, interleaved with another state: bitwise the same."""
+    system = grainpile.System(cfg)
+    system.tilt_deg = 26.0
+    a, b = system.pile.initial_state(), system.pile.initial_state()
+    other = system.pile.initial_state()
+    other.positions[:, 0] += 1e-5
+    ia, ib, io = (grainpile.verlet(system, s, dt=5e-7) for s in (a, b, other))
+    ia.advance(0.001)
+    io.advance(0.001)
+    ib.advance(0.001)
+    assert np.array_equal(a.values, b.values)
