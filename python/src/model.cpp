@@ -35,6 +35,23 @@ void requireGrains(const State& s, const model::System& system) {
                       std::to_string(system.grainCount()));
 }
 
+/// The engine's accelerations at the state as an (N, 2) array; timesMass: the forces m_i a_i.
+py::array_t<double> accelerations(System& s, const State& st, bool timesMass) {
+  requireGrains(st, *s.system);
+  const std::size_t n = st.grainCount;
+  std::vector<double> acc(2 * n);
+  s.engine->accelerations(st.time, st.data(), acc.data());
+  const std::vector<double>& mass = s.system->mass();
+  py::array_t<double> out({py::ssize_t(n), py::ssize_t(2)});
+  auto w = out.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double f = timesMass ? mass[i] : 1.0;
+    w(py::ssize_t(i), 0) = f * acc[i];
+    w(py::ssize_t(i), 1) = f * acc[n + i];
+  }
+  return out;
+}
+
 }  // namespace
 
 void bindModel(py::module_& m) {
@@ -159,27 +176,10 @@ void bindModel(py::module_& m) {
       .def_property_readonly("tsuji_coefficient", [](const System& s) { return s.system->tsujiCoefficient(); })
       .def_property_readonly("velocity_dependent", [](const System& s) { return s.system->velocityDependent(); })
       .def("lowest_potential_energy", [](const System& s) { return s.system->lowestPotentialEnergy(); })
-      .def("accelerations", [](System& s, const State& st) {
-        requireGrains(st, *s.system);
-        const std::size_t n = st.grainCount;
-        py::array_t<double> out({py::ssize_t(n), py::ssize_t(2)});
-        std::vector<double> acc(2 * n);
-        s.engine->accelerations(st.time, st.data(), acc.data());
-        auto w = out.mutable_unchecked<2>();
-        for (std::size_t i = 0; i < n; ++i) w(py::ssize_t(i), 0) = acc[i], w(py::ssize_t(i), 1) = acc[n + i];
-        return out;
-      }, py::arg("state"), "(N, 2) accelerations [m/s^2] at the state (all forces over m_i)")
-      .def("forces", [](System& s, const State& st) {
-        requireGrains(st, *s.system);
-        const std::size_t n = st.grainCount;
-        py::array_t<double> out({py::ssize_t(n), py::ssize_t(2)});
-        std::vector<double> acc(2 * n);
-        s.engine->accelerations(st.time, st.data(), acc.data());
-        const std::vector<double>& mass = s.system->mass();
-        auto w = out.mutable_unchecked<2>();
-        for (std::size_t i = 0; i < n; ++i) w(py::ssize_t(i), 0) = mass[i] * acc[i], w(py::ssize_t(i), 1) = mass[i] * acc[n + i];
-        return out;
-      }, py::arg("state"), "(N, 2) total forces m_i a_i [N]: pairs, walls, base, gravity and drag")
+      .def("accelerations", [](System& s, const State& st) { return accelerations(s, st, false); }, py::arg("state"),
+           "(N, 2) accelerations [m/s^2] at the state (all forces over m_i)")
+      .def("forces", [](System& s, const State& st) { return accelerations(s, st, true); }, py::arg("state"),
+           "(N, 2) total forces m_i a_i [N]: pairs, walls, base, gravity and drag")
       .def("kinetic_energy", [](const System& s, const State& st) {
         requireGrains(st, *s.system);
         return s.system->kineticEnergy(st.data());

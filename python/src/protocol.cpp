@@ -70,11 +70,12 @@ class MemorySink final : public protocol::ProtocolSink {
   void onDisplacements(double tiltDeg, double t, const std::string& tag, const std::vector<std::size_t>& grains,
                        const std::vector<double>& s) override {
     const bool grid = tag == "grid";
+    Rows& rows = grid ? grid_ : events_;
     for (std::size_t k = 0; k < grains.size(); ++k) {
-      (grid ? grid_ : events_).tilt.push_back(tiltDeg);
-      (grid ? grid_ : events_).time.push_back(t);
-      (grid ? grid_ : events_).grain.push_back(std::int64_t(grains[k]));
-      (grid ? grid_ : events_).s.push_back(s[k]);
+      rows.tilt.push_back(tiltDeg);
+      rows.time.push_back(t);
+      rows.grain.push_back(std::int64_t(grains[k]));
+      rows.s.push_back(s[k]);
       if (!grid) eventTags_.push_back(tag);
     }
   }
