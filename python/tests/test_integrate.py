@@ -73,3 +73,16 @@ def test_two_integrators_have_their_own_engines(cfg):
     io.advance(0.001)
     ib.advance(0.001)
     assert np.array_equal(a.values, b.values)
+
+
+def test_a_blow_up_is_a_numerical_error(cfg):
+    """Far too long a step drives grains into each other's cores: NumericalError, with the
+    library's message, the time and the grain."""
+    system = grainpile.System(cfg)
+    system.drag_rate = 0.0
+    state = system.pile.initial_state()
+    with pytest.raises(grainpile.NumericalError) as e:
+        grainpile.verlet(system, state, dt=2e-4).advance(0.05)
+    assert "try a smaller integrator.dt" in str(e.value)
+    assert 0 < e.value.time <= 0.05 and isinstance(e.value, grainpile.Error)
+    assert e.value.grain is None or 0 <= e.value.grain < system.grain_count
