@@ -155,7 +155,8 @@ if(GRAINPILE_PYTHON)
   # The module links both libraries into a shared object.
   set_target_properties(grainpile grainpile_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)
 else()
-  message(STATUS "Python module: not built (pybind11 or ${Python3_EXECUTABLE} with headers and NumPy not found)")
+  message(STATUS "Python module: not built (GRAINPILE_PYTHON=OFF; its default is ON when pybind11 and "
+                 "${Python3_EXECUTABLE} with its headers and NumPy are found)")
 endif()
 
 if(GRAINPILE_FUZZ)
