@@ -19,7 +19,10 @@ option(GRAINPILE_FUZZ "Build the libFuzzer targets in fuzz/ with ASan and UBSan 
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode nvecserial)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(GSL 2.7 REQUIRED)
-find_package(toml11 3.7 REQUIRED)
+# toml++ (libtomlplusplus-dev) reads the configuration. Its header-only form is compiled into
+# apps/config.cpp, so the package's shared library (tomlplusplus::tomlplusplus, built with
+# TOML_HEADER_ONLY=0) is not linked: the fuzz build instruments the parser with the rest.
+find_package(tomlplusplus 3.3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 # Optional: `grainpile ensemble` spreads members over MPI ranks when built with MPI.
@@ -84,7 +87,7 @@ file(GLOB GRAINPILE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.cpp
 list(REMOVE_ITEM GRAINPILE_CLI_SOURCES ${CMAKE_SOURCE_DIR}/apps/grainpile.cpp)
 add_library(grainpile_cli STATIC ${GRAINPILE_CLI_SOURCES})
 target_include_directories(grainpile_cli PUBLIC ${CMAKE_SOURCE_DIR}/apps)
-target_link_libraries(grainpile_cli PUBLIC grainpile toml11::toml11
+target_link_libraries(grainpile_cli PUBLIC grainpile
   nlohmann_json::nlohmann_json CLI11::CLI11)
 # `grainpile plot` and `ensemble --plot` find their scripts (apps/plot_script.hpp) in the
 # installed share/grainpile/ relative to the binary, else in the source tree's validation/.

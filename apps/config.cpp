@@ -1,15 +1,22 @@
 #include "config.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <set>
 #include <sstream>
-#include <toml.hpp>
+#include <string_view>
+
+// toml++ (fuzzed upstream) is the parser only, compiled into this file (header-only): the
+// layers are merged, renamed and read as the Node tree below.
+#define TOML_ENABLE_FORMATTERS 0
+#include <toml++/toml.h>
 
 #include "config_presets.hpp"
 #include "config_schema.hpp"
@@ -21,47 +28,204 @@ namespace {
 
 using nlohmann::json;
 
-std::string where(const toml::value& v) {
-  const auto loc = v.location();
-  if (loc.line() == 0 || loc.file_name() == "unknown file" || loc.file_name().rfind("preset", 0) == 0 ||
-      loc.file_name() == "--set")
-    return "";
-  return " (" + loc.file_name() + " line " + std::to_string(loc.line()) + ")";
+/// One TOML value, with where it was written.
+struct Node {
+  enum class Kind { Table, Array, Integer, Floating, Boolean, String, Other };
+  Kind kind = Kind::Table;
+  std::map<std::string, Node> table;
+  std::vector<Node> array;
+  std::int64_t integer = 0;
+  double floating = 0;
+  bool boolean = false;
+  std::string string;
+  std::string typeName;   ///< Other: "local_date", "local_time", "local_datetime", "offset_datetime"
+  std::string file;       ///< the text it was read from ("" when built from JSON)
+  std::uint32_t line = 0;
+  /// A number written past what 64 bits hold (an integer past INT64, a float past a
+  /// double): its text as written; integer or floating is then 0.
+  std::optional<std::string> tooLarge;
+
+  bool isTable() const { return kind == Kind::Table; }
+  static Node makeTable() { return Node{}; }
+  static Node makeString(const std::string& s) {
+    Node n;
+    n.kind = Kind::String;
+    n.string = s;
+    return n;
+  }
+};
+
+std::string typeName(const Node& v) {
+  switch (v.kind) {
+    case Node::Kind::Table: return "table";
+    case Node::Kind::Array: return "array";
+    case Node::Kind::Integer: return "integer";
+    case Node::Kind::Floating: return "floating";
+    case Node::Kind::Boolean: return "boolean";
+    case Node::Kind::String: return "string";
+    case Node::Kind::Other: return v.typeName;
+  }
+  return "unknown";
 }
 
-void mergeInto(toml::value& base, const toml::value& overlay) {
-  for (const auto& [key, value] : overlay.as_table()) {
-    auto& table = base.as_table();
-    auto it = table.find(key);
-    if (it != table.end() && it->second.is_table() && value.is_table()) mergeInto(it->second, value);
-    else table[key] = value;
+std::string where(const Node& v) {
+  if (v.line == 0 || v.file.empty() || v.file.rfind("preset", 0) == 0 || v.file == "--set") return "";
+  return " (" + v.file + " line " + std::to_string(v.line) + ")";
+}
+
+void mergeInto(Node& base, const Node& overlay) {
+  for (const auto& [key, value] : overlay.table) {
+    auto it = base.table.find(key);
+    if (it != base.table.end() && it->second.isTable() && value.isTable()) mergeInto(it->second, value);
+    else base.table[key] = value;
   }
 }
 
-/// "malformed TOML in NAME line L column C: <what toml11 says>", then its excerpt.
-[[noreturn]] void malformed(const std::string& name, const toml::exception& e) {
-  std::string what = e.what();
-  // toml11 starts with "[error] toml::<function>: "; the rest of the first line is the cause.
-  std::string first = what.substr(0, what.find('\n'));
-  const std::string rest = what.find('\n') == std::string::npos ? "" : what.substr(what.find('\n'));
-  if (first.rfind("[error] ", 0) == 0) first = first.substr(8);
-  if (first.rfind("toml::", 0) == 0 && first.find(": ") != std::string::npos) first = first.substr(first.find(": ") + 2);
-  const auto& loc = e.location();
+/// (line, column) of a number past 64 bits -> its text.
+using TooLarge = std::map<std::pair<std::uint32_t, std::uint32_t>, std::string>;
+
+Node fromToml(const toml::node& n, const std::string& name, const TooLarge& tooLarge) {
+  Node out;
+  out.file = name;
+  out.line = n.source().begin.line;
+  switch (n.type()) {
+    case toml::node_type::table:
+      for (auto&& [k, child] : *n.as_table()) out.table.emplace(std::string(k.str()), fromToml(child, name, tooLarge));
+      break;
+    case toml::node_type::array:
+      out.kind = Node::Kind::Array;
+      for (const toml::node& child : *n.as_array()) out.array.push_back(fromToml(child, name, tooLarge));
+      break;
+    case toml::node_type::integer: out.kind = Node::Kind::Integer; out.integer = n.as_integer()->get(); break;
+    case toml::node_type::floating_point: out.kind = Node::Kind::Floating; out.floating = n.as_floating_point()->get(); break;
+    case toml::node_type::boolean: out.kind = Node::Kind::Boolean; out.boolean = n.as_boolean()->get(); break;
+    case toml::node_type::string: out.kind = Node::Kind::String; out.string = n.as_string()->get(); break;
+    case toml::node_type::date: out.kind = Node::Kind::Other; out.typeName = "local_date"; break;
+    case toml::node_type::time: out.kind = Node::Kind::Other; out.typeName = "local_time"; break;
+    case toml::node_type::date_time:
+      out.kind = Node::Kind::Other;
+      out.typeName = n.as_date_time()->get().offset ? "offset_datetime" : "local_datetime";
+      break;
+    default: out.kind = Node::Kind::Other; out.typeName = "empty"; break;
+  }
+  if (out.kind == Node::Kind::Integer || out.kind == Node::Kind::Floating) {
+    auto it = tooLarge.find({n.source().begin.line, n.source().begin.column});
+    if (it != tooLarge.end()) out.tooLarge = it->second;
+  }
+  return out;
+}
+
+/// The byte offset of (line, column) in text (both from 1; columns count code points), or
+/// npos when the text has no such place.
+std::size_t offsetOf(const std::string& text, std::uint32_t line, std::uint32_t column) {
+  std::size_t pos = 0;
+  for (std::uint32_t l = 1; l < line; ++l) {
+    pos = text.find('\n', pos);
+    if (pos == std::string::npos) return pos;
+    ++pos;
+  }
+  for (std::uint32_t c = 1; c < column; ++c) {
+    if (pos >= text.size() || text[pos] == '\n') return std::string::npos;
+    ++pos;
+    while (pos < text.size() && (std::uint8_t(text[pos]) & 0xC0) == 0x80) ++pos;
+  }
+  return pos;
+}
+
+/// toml++ refuses a number that 64 bits cannot hold ("'...' is not representable in 64 bits",
+/// or for a float "could not be interpreted as a value"); the keys' messages name such a
+/// value instead, with its key and range ("past 64 bits"). The number ends just before the error's
+/// column: it is blanked to a 0 of its type, padded to its length so that later columns do
+/// not move, and its text and place are recorded. Returns false when the error is not that.
+bool blankTooLarge(std::string& text, const toml::parse_error& e, TooLarge& tooLarge) {
+  const std::string_view what = e.description();
+  const bool integer = what.find("integer: '") != std::string_view::npos &&
+                       what.find("' is not representable in 64 bits") != std::string_view::npos;
+  const bool floating = what.find("floating-point: '") != std::string_view::npos &&
+                        what.find("' could not be interpreted as a value") != std::string_view::npos;
+  if (!integer && !floating) return false;
+  const std::uint32_t line = e.source().begin.line, column = e.source().begin.column;
+  if (column < 2) return false;
+  const std::size_t end = offsetOf(text, line, column);
+  if (end == std::string::npos || end == 0) return false;
+  auto numeric = [](char c) { return std::isalnum(std::uint8_t(c)) || c == '_' || c == '+' || c == '-' || c == '.'; };
+  std::size_t begin = end;
+  while (begin > 0 && numeric(text[begin - 1])) --begin;
+  const std::size_t length = end - begin;
+  const std::string zero = integer ? "0" : "0.0";
+  if (length < zero.size()) return false;
+  // The token's column: code points from the line's start.
+  const std::size_t lineStart = text.rfind('\n', begin == 0 ? 0 : begin - 1);
+  std::uint32_t beginColumn = 1;
+  for (std::size_t p = lineStart == std::string::npos || begin == 0 ? 0 : lineStart + 1; p < begin; ++p)
+    if ((std::uint8_t(text[p]) & 0xC0) != 0x80) ++beginColumn;
+  if (!tooLarge.emplace(std::make_pair(line, beginColumn), text.substr(begin, length)).second) return false;
+  text.replace(begin, length, zero + std::string(length - zero.size(), ' '));
+  return true;
+}
+
+/// Whether text is valid UTF-8 without control characters other than tab.
+bool printableUtf8(const std::string& text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = std::uint8_t(text[i]);
+    std::size_t extra = 0;
+    if (c < 0x80) {
+      if ((c < 0x20 && c != '\t') || c == 0x7F) return false;
+    } else if ((c & 0xE0) == 0xC0 && c >= 0xC2) {
+      extra = 1;
+    } else if ((c & 0xF0) == 0xE0) {
+      extra = 2;
+    } else if ((c & 0xF8) == 0xF0 && c <= 0xF4) {
+      extra = 3;
+    } else {
+      return false;
+    }
+    for (std::size_t k = 1; k <= extra; ++k)
+      if (i + k >= text.size() || (std::uint8_t(text[i + k]) & 0xC0) != 0x80) return false;
+    i += 1 + extra;
+  }
+  return true;
+}
+
+/// "malformed TOML in NAME line L column C: <cause>", then the line with a caret under the column.
+[[noreturn]] void malformed(const std::string& name, const std::string& text, const toml::parse_error& e) {
+  std::string cause(e.description());
+  // toml++ says "Error while parsing <what>: <cause>".
+  const std::string prefix = "Error while parsing ";
+  if (cause.rfind(prefix, 0) == 0 && cause.find(": ") != std::string::npos) {
+    const std::string what = cause.substr(prefix.size(), cause.find(": ") - prefix.size());
+    cause = cause.substr(cause.find(": ") + 2) + " (in a " + what + ")";
+  }
+  const std::uint32_t line = e.source().begin.line, column = e.source().begin.column;
   std::ostringstream out;
   out << "malformed TOML in " << name;
-  if (loc.line() > 0) out << " line " << loc.line() << " column " << loc.column();
-  out << ": " << first << rest;
+  if (line > 0) out << " line " << line << " column " << column;
+  out << ": " << cause;
+  const std::size_t start = line > 0 ? offsetOf(text, line, 1) : std::string::npos;
+  if (start != std::string::npos) {
+    std::string source = text.substr(start, text.find('\n', start) == std::string::npos ? std::string::npos
+                                                                                        : text.find('\n', start) - start);
+    if (!source.empty() && source.back() == '\r') source.pop_back();
+    // Only a printable line is shown (no control characters, valid UTF-8), whole up to 200 bytes.
+    if (printableUtf8(source) && source.size() <= 200) {
+      const std::string number = std::to_string(line);
+      out << "\n " << number << " | " << source << "\n " << std::string(number.size(), ' ') << " | "
+          << std::string(column > 0 ? column - 1 : 0, ' ') << "^";
+    }
+  }
   throw ConfigError(out.str());
 }
 
-toml::value parseText(const std::string& text, const std::string& name) {
-  std::istringstream in(text);
-  try {
-    return toml::parse(in, name);
-  } catch (const toml::exception& e) {
-    malformed(name, e);
-  } catch (const std::exception& e) {
-    throw ConfigError(std::string("malformed TOML in ") + name + ": " + e.what());
+Node parseText(std::string text, const std::string& name) {
+  const std::string original = text;
+  TooLarge tooLarge;
+  while (true) {
+    try {
+      return fromToml(toml::parse(std::string_view(text), std::string_view(name)), name, tooLarge);
+    } catch (const toml::parse_error& e) {
+      // At most one blanking per number: the loop ends.
+      if (!blankTooLarge(text, e, tooLarge)) malformed(name, original, e);
+    }
   }
 }
 
@@ -77,13 +241,12 @@ std::vector<std::string> splitKey(const std::string& key) {
   }
 }
 
-const toml::value* findIn(const toml::value& root, const std::string& key) {
-  const toml::value* v = &root;
+const Node* findIn(const Node& root, const std::string& key) {
+  const Node* v = &root;
   for (const std::string& part : splitKey(key)) {
-    if (!v->is_table()) return nullptr;
-    const auto& t = v->as_table();
-    auto it = t.find(part);
-    if (it == t.end()) return nullptr;
+    if (!v->isTable()) return nullptr;
+    auto it = v->table.find(part);
+    if (it == v->table.end()) return nullptr;
     v = &it->second;
   }
   return v;
@@ -91,20 +254,20 @@ const toml::value* findIn(const toml::value& root, const std::string& key) {
 
 /// Moves the keys of one layer (a preset, a file, one --set, a saved configuration) from
 /// their old names to the new ones, and records which were moved.
-void renameOldKeys(toml::value& layer, const std::string& layerName, std::vector<RenamedKey>& renamed) {
+void renameOldKeys(Node& layer, const std::string& layerName, std::vector<RenamedKey>& renamed) {
   for (const RenamedKey& r : renamedKeys()) {
     const std::vector<std::string> from = splitKey(r.oldKey), to = splitKey(r.newKey);
-    if (!layer.is_table() || !layer.as_table().count(from[0])) continue;
-    toml::value& section = layer.as_table().at(from[0]);
-    if (!section.is_table() || !section.as_table().count(from[1])) continue;
+    if (!layer.isTable() || !layer.table.count(from[0])) continue;
+    Node& section = layer.table.at(from[0]);
+    if (!section.isTable() || !section.table.count(from[1])) continue;
     if (findIn(layer, r.newKey))
       throw ConfigError(layerName + " sets both " + r.newKey + " and its old name " + r.oldKey);
-    toml::value value = section.as_table().at(from[1]);
-    section.as_table().erase(from[1]);
-    if (section.as_table().empty()) layer.as_table().erase(from[0]);
-    toml::value& target = layer.as_table()[to[0]];
-    if (!target.is_table()) target = toml::table{};
-    target.as_table()[to[1]] = value;
+    Node value = section.table.at(from[1]);
+    section.table.erase(from[1]);
+    if (section.table.empty()) layer.table.erase(from[0]);
+    Node& target = layer.table[to[0]];
+    if (!target.isTable()) target = Node::makeTable();
+    target.table[to[1]] = value;
     renamed.push_back(r);
   }
 }
@@ -132,47 +295,23 @@ void noteRenamed(const std::vector<RenamedKey>& renamed, const std::string& what
                 << "; read as " << r.newKey << std::endl;
 }
 
-/// The text of a value in its TOML source ("" when it has none, e.g. read from JSON).
-std::string sourceText(const toml::value& v) {
-  const auto loc = v.location();
-  const std::string& line = loc.line_str();
-  if (loc.line() == 0 || loc.column() == 0 || line.empty() || loc.column() - 1 + loc.region() > line.size()) return "";
-  return line.substr(loc.column() - 1, loc.region());
-}
-
-/// toml11 reads an integer past 64 bits as INT64_MAX or INT64_MIN (its stream saturates):
-/// the value as written, exactly, or nullopt when it does not fit.
-std::optional<std::int64_t> exactInteger(const toml::value& v) {
-  const std::int64_t x = v.as_integer();
-  if (x != std::numeric_limits<std::int64_t>::max() && x != std::numeric_limits<std::int64_t>::min()) return x;
-  const std::string text = sourceText(v);
-  if (text.empty()) return x;
-  return parseInteger(text);
-}
-
-std::string tomlTypeName(const toml::value& v) {
-  std::ostringstream out;
-  out << v.type();
-  return out.str();
-}
-
 /// Reads every key of the schema from the merged table, and finds keys it does not know.
 class Reader {
  public:
-  Reader(const toml::value& root, bool resolvedInput) : root_(root), resolvedInput_(resolvedInput) {}
+  Reader(const Node& root, bool resolvedInput) : root_(root), resolvedInput_(resolvedInput) {}
 
   bool has(const std::string& key) const { return findIn(root_, key) != nullptr; }
   /// Set by the user (a file or --set), not by the preset; never for a resolved configuration.
   bool userSet(const std::string& key) const {
     if (resolvedInput_) return false;
-    const toml::value* v = findIn(root_, key);
-    return v != nullptr && v->location().file_name().rfind("preset ", 0) != 0;
+    const Node* v = findIn(root_, key);
+    return v != nullptr && v->file.rfind("preset ", 0) != 0;
   }
 
   RunConfig readAll() {
     RunConfig c;
     for (const KeySpec& spec : schema()) {
-      const toml::value* v = findIn(root_, spec.key);
+      const Node* v = findIn(root_, spec.key);
       if (spec.model && *spec.model != c.model.type) {
         if (v) {
           const bool forA = *spec.model == ModelType::A;
@@ -203,7 +342,7 @@ class Reader {
     std::sort(unknown.begin(), unknown.end());
     const std::string& key = unknown.front();
     std::string msg = "unknown configuration key " + key;
-    if (const toml::value* v = findIn(root_, key)) msg += where(*v);
+    if (const Node* v = findIn(root_, key)) msg += where(*v);
     const std::string best = suggestKey(key);
     if (!best.empty()) msg += "; did you mean " + best + "?";
     throw ConfigError(msg);
@@ -213,10 +352,10 @@ class Reader {
 
  private:
   /// The TOML value as JSON of the key's type, in its range.
-  static json convert(const KeySpec& spec, const toml::value& v) {
+  static json convert(const KeySpec& spec, const Node& v) {
     const std::string allowed = spec.allowed().empty() ? "" : " " + spec.allowed();
     auto wrongType = [&](const std::string& what) -> ConfigError {
-      return ConfigError(spec.key + " must be " + what + where(v) + " (got " + tomlTypeName(v) + ")");
+      return ConfigError(spec.key + " must be " + what + where(v) + " (got " + typeName(v) + ")");
     };
     auto outOfRange = [&](const std::string& got) -> ConfigError {
       return ConfigError(spec.key + " must be " + (spec.allowed().empty() ? "finite" : spec.allowed()) + where(v) +
@@ -230,37 +369,36 @@ class Reader {
     };
     switch (spec.type) {
       case KeyType::Float: {
-        if (!v.is_floating() && !v.is_integer()) throw wrongType("a number" + allowed);
-        const double x = v.is_floating() ? v.as_floating() : double(v.as_integer());
+        if (v.kind != Node::Kind::Floating && v.kind != Node::Kind::Integer) throw wrongType("a number" + allowed);
+        if (v.tooLarge) throw outOfRange(*v.tooLarge + ", past 64 bits");
+        const double x = v.kind == Node::Kind::Floating ? v.floating : double(v.integer);
         if (!spec.range.contains(x)) throw outOfRange(number(x));
         return x;
       }
       case KeyType::Integer: {
-        if (!v.is_integer()) throw wrongType("an integer" + allowed);
-        const std::optional<std::int64_t> x = exactInteger(v);
-        if (!x) throw outOfRange(sourceText(v) + ", past 64 bits");
-        if (!spec.range.containsInteger(*x)) throw outOfRange(std::to_string(*x));
-        return *x;
+        if (v.kind != Node::Kind::Integer) throw wrongType("an integer" + allowed);
+        if (v.tooLarge) throw outOfRange(*v.tooLarge + ", past 64 bits");
+        if (!spec.range.containsInteger(v.integer)) throw outOfRange(std::to_string(v.integer));
+        return v.integer;
       }
       case KeyType::Boolean:
-        if (!v.is_boolean()) throw wrongType("true or false");
-        return v.as_boolean();
+        if (v.kind != Node::Kind::Boolean) throw wrongType("true or false");
+        return v.boolean;
       case KeyType::String: {
-        if (!v.is_string()) throw wrongType(spec.choices.empty() ? "a string" : "one of" + allowed);
-        const std::string s = v.as_string().str;
+        if (v.kind != Node::Kind::String) throw wrongType(spec.choices.empty() ? "a string" : "one of" + allowed);
+        const std::string& s = v.string;
         if (!spec.choices.empty() && std::find(spec.choices.begin(), spec.choices.end(), s) == spec.choices.end())
           throw ConfigError(spec.key + " must be one of" + allowed + where(v) + " (got \"" + s + "\")");
         return s;
       }
       case KeyType::IntList: {
-        if (!v.is_array()) throw wrongType("a list of integers");
+        if (v.kind != Node::Kind::Array) throw wrongType("a list of integers");
         std::vector<int> out;
-        for (const auto& e : v.as_array()) {
-          if (!e.is_integer()) throw ConfigError(spec.key + " must be a list of integers" + where(e));
-          const std::optional<std::int64_t> x = exactInteger(e);
-          if (!x) throw outOfRange(sourceText(e) + ", past 64 bits");
-          if (!spec.range.containsInteger(*x)) throw outOfRange(std::to_string(*x));
-          out.push_back(int(*x));
+        for (const Node& e : v.array) {
+          if (e.kind != Node::Kind::Integer) throw ConfigError(spec.key + " must be a list of integers" + where(e));
+          if (e.tooLarge) throw outOfRange(*e.tooLarge + ", past 64 bits");
+          if (!spec.range.containsInteger(e.integer)) throw outOfRange(std::to_string(e.integer));
+          out.push_back(int(e.integer));
         }
         if (out.empty()) throw outOfRange("[]");
         return out;
@@ -269,16 +407,16 @@ class Reader {
     throw ConfigError(spec.key + ": unknown type");
   }
 
-  void collect(const toml::value& v, const std::string& prefix, std::vector<std::string>& unknown) const {
-    for (const auto& [k, child] : v.as_table()) {
+  void collect(const Node& v, const std::string& prefix, std::vector<std::string>& unknown) const {
+    for (const auto& [k, child] : v.table) {
       const std::string key = prefix.empty() ? k : prefix + "." + k;
       const bool known = findKey(key) != nullptr;
-      if (child.is_table() && !known) collect(child, key, unknown);
+      if (child.isTable() && !known) collect(child, key, unknown);
       else if (!known) unknown.push_back(key);
     }
   }
 
-  const toml::value& root_;
+  const Node& root_;
   bool resolvedInput_;
   std::vector<const KeySpec*> read_;
 };
@@ -330,7 +468,7 @@ void checkCombinations(const Reader& r, const RunConfig& c) {
     refuse("observe.sample_interval", "is longer than protocol.t_max = " + tMax.str() + " s: D(s) would never be sampled");
 }
 
-toml::value presetTable(const std::string& preset) {
+Node presetTable(const std::string& preset) {
   auto it = presets().find(preset);
   if (it == presets().end()) {
     std::string list;
@@ -340,7 +478,7 @@ toml::value presetTable(const std::string& preset) {
   return parseText(it->second, "preset " + preset);
 }
 
-void applySets(toml::value& root, const std::vector<std::string>& sets, std::vector<RenamedKey>& renamed) {
+void applySets(Node& root, const std::vector<std::string>& sets, std::vector<RenamedKey>& renamed) {
   for (const std::string& s : sets) {
     const std::size_t eq = s.find('=');
     if (eq == std::string::npos || eq == 0)
@@ -348,25 +486,24 @@ void applySets(toml::value& root, const std::vector<std::string>& sets, std::vec
     const std::string key = s.substr(0, eq), value = s.substr(eq + 1);
     if (key.front() == '.' || key.back() == '.' || key.find("..") != std::string::npos)
       throw ConfigError("--set: malformed key \"" + key + "\"");
-    toml::value parsed;
+    Node parsed = Node::makeString(value);  // a bare word: a string
     try {
-      std::istringstream in("v = " + value);
-      parsed = toml::parse(in, "--set").at("v");
-    } catch (const std::exception&) {
-      parsed = toml::value(value);  // a bare word: a string
+      const Node v = parseText("v = " + value, "--set");
+      if (v.table.size() == 1 && v.table.count("v")) parsed = v.table.at("v");
+    } catch (const ConfigError&) {
     }
     // Build the nested table for "a.b.c" and merge it.
-    toml::value overlay = toml::table{};
-    toml::value* node = &overlay;
+    Node overlay;
+    Node* node = &overlay;
     const std::vector<std::string> parts = splitKey(key);
-    for (std::size_t i = 0; i + 1 < parts.size(); ++i) node = &(node->as_table()[parts[i]] = toml::table{});
-    node->as_table()[parts.back()] = parsed;
+    for (std::size_t i = 0; i + 1 < parts.size(); ++i) node = &(node->table[parts[i]] = Node::makeTable());
+    node->table[parts.back()] = parsed;
     renameOldKeys(overlay, "--set " + key, renamed);
     mergeInto(root, overlay);
   }
 }
 
-RunConfig finishConfig(const toml::value& root, const std::string& preset, const std::optional<std::string>& file,
+RunConfig finishConfig(const Node& root, const std::string& preset, const std::optional<std::string>& file,
                        bool resolvedInput, const std::vector<RenamedKey>& renamed) {
   Reader reader(root, resolvedInput);
   RunConfig c = reader.readAll();
@@ -388,27 +525,36 @@ RunConfig finishConfig(const toml::value& root, const std::string& preset, const
 }
 
 /// A JSON value (a resolved configuration) as TOML.
-toml::value fromJson(const json& j, const std::string& key) {
+Node fromJson(const json& j, const std::string& key) {
+  Node n;
   switch (j.type()) {
-    case json::value_t::object: {
-      toml::value t = toml::table{};
-      for (const auto& [k, v] : j.items()) t.as_table()[k] = fromJson(v, key.empty() ? k : key + "." + k);
-      return t;
-    }
-    case json::value_t::array: {
-      toml::value a = toml::array{};
-      for (const auto& v : j) a.as_array().push_back(fromJson(v, key));
-      return a;
-    }
-    case json::value_t::string: return toml::value(j.get<std::string>());
-    case json::value_t::boolean: return toml::value(j.get<bool>());
-    case json::value_t::number_integer: return toml::value(j.get<std::int64_t>());
+    case json::value_t::object:
+      for (const auto& [k, v] : j.items()) n.table[k] = fromJson(v, key.empty() ? k : key + "." + k);
+      return n;
+    case json::value_t::array:
+      n.kind = Node::Kind::Array;
+      for (const auto& v : j) n.array.push_back(fromJson(v, key));
+      return n;
+    case json::value_t::string: return Node::makeString(j.get<std::string>());
+    case json::value_t::boolean:
+      n.kind = Node::Kind::Boolean;
+      n.boolean = j.get<bool>();
+      return n;
+    case json::value_t::number_integer:
+      n.kind = Node::Kind::Integer;
+      n.integer = j.get<std::int64_t>();
+      return n;
     case json::value_t::number_unsigned: {
       const auto u = j.get<std::uint64_t>();
       if (u > std::uint64_t(std::numeric_limits<std::int64_t>::max())) throw ConfigError(key + " is too large");
-      return toml::value(std::int64_t(u));
+      n.kind = Node::Kind::Integer;
+      n.integer = std::int64_t(u);
+      return n;
     }
-    case json::value_t::number_float: return toml::value(j.get<double>());
+    case json::value_t::number_float:
+      n.kind = Node::Kind::Floating;
+      n.floating = j.get<double>();
+      return n;
     default: throw ConfigError(key + " has a value TOML cannot hold (" + std::string(j.type_name()) + ")");
   }
 }
@@ -426,9 +572,9 @@ std::vector<std::string> presetNames() {
 
 RunConfig loadConfigText(const std::string& preset, const std::string& text, const std::string& name,
                          const std::vector<std::string>& sets) {
-  toml::value root = presetTable(preset);
+  Node root = presetTable(preset);
   std::vector<RenamedKey> renamed;
-  toml::value layer = parseText(text, name);
+  Node layer = parseText(text, name);
   renameOldKeys(layer, name, renamed);
   mergeInto(root, layer);
   applySets(root, sets, renamed);
@@ -438,7 +584,7 @@ RunConfig loadConfigText(const std::string& preset, const std::string& text, con
 
 RunConfig loadConfig(const std::string& preset, const std::optional<std::string>& file,
                      const std::vector<std::string>& sets) {
-  toml::value root = presetTable(preset);
+  Node root = presetTable(preset);
   std::vector<RenamedKey> renamed;
   if (file) {
     if (std::filesystem::is_directory(*file))
@@ -450,7 +596,7 @@ RunConfig loadConfig(const std::string& preset, const std::optional<std::string>
     if (!in) throw ConfigError("configuration file cannot be read: " + *file);
     std::ostringstream text;
     text << in.rdbuf();
-    toml::value layer = parseText(text.str(), *file);
+    Node layer = parseText(text.str(), *file);
     renameOldKeys(layer, *file, renamed);
     mergeInto(root, layer);
   }
@@ -468,11 +614,11 @@ RunConfig configFromResolved(const json& resolved) {
     file = resolved["config_file"].get<std::string>();
   json keys = resolved;
   for (const char* record : kResolvedRecords) keys.erase(record);
-  toml::value saved = fromJson(keys, "");
+  Node saved = fromJson(keys, "");
   std::vector<RenamedKey> renamed;
   renameOldKeys(saved, "the saved configuration", renamed);
   noteRenamed(renamed, "the saved configuration");
-  toml::value root = presetTable(preset);
+  Node root = presetTable(preset);
   mergeInto(root, saved);
   RunConfig c = finishConfig(root, preset, file, true, {});
   if (resolved.contains("deprecated_keys")) c.resolved["deprecated_keys"] = resolved["deprecated_keys"];

@@ -8,7 +8,8 @@
 #include <string>
 #include <vector>
 
-#include <toml.hpp>
+#define TOML_ENABLE_FORMATTERS 0
+#include <toml++/toml.h>
 
 #include "config.hpp"
 #include "config_presets.hpp"
@@ -70,10 +71,10 @@ std::vector<std::string> contextFor(const KeySpec& spec) {
 }
 
 /// Every leaf key of a TOML table, as "a.b".
-void leaves(const toml::value& v, const std::string& prefix, std::vector<std::string>& out) {
-  for (const auto& [k, child] : v.as_table()) {
-    const std::string key = prefix.empty() ? k : prefix + "." + k;
-    if (child.is_table()) leaves(child, key, out);
+void leaves(const toml::table& t, const std::string& prefix, std::vector<std::string>& out) {
+  for (auto&& [k, child] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (child.is_table()) leaves(*child.as_table(), key, out);
     else out.push_back(key);
   }
 }
@@ -103,9 +104,8 @@ TEST_CASE("Every preset loads and names only keys of the schema, by their curren
   for (const auto& [name, text] : presets()) {
     INFO(name);
     CHECK_NOTHROW(loadConfig(name, std::nullopt, {}));
-    std::istringstream in(text);
     std::vector<std::string> keys;
-    leaves(toml::parse(in, name), "", keys);
+    leaves(toml::parse(std::string_view(text), std::string_view(name)), "", keys);
     for (const std::string& key : keys) {
       INFO(key);
       CHECK(findKey(key) != nullptr);
@@ -116,9 +116,8 @@ TEST_CASE("Every preset loads and names only keys of the schema, by their curren
 TEST_CASE("Each key not set by a preset reads back as the struct's default", "[apps]") {
   for (const ModelType type : {ModelType::A, ModelType::B}) {
     const std::string preset = type == ModelType::A ? "paper-A" : "paper-B";
-    std::istringstream in(presets().at(preset));
     std::vector<std::string> inPreset;
-    leaves(toml::parse(in, preset), "", inPreset);
+    leaves(toml::parse(std::string_view(presets().at(preset)), std::string_view(preset)), "", inPreset);
     const RunConfig c = loadConfig(preset, std::nullopt, {});
     RunConfig structs;  // default-constructed: the structs' own initialisers
     structs.model.type = type;
@@ -320,4 +319,37 @@ TEST_CASE("The library's checks name the schema's key for the member it fills", 
     };
     CHECK_THROWS_WITH(validateAll(), Catch::StartsWith(spec.key + " must be "));
   }
+}
+
+TEST_CASE("Malformed TOML names the file, line and column and shows the line", "[apps]") {
+  CHECK(errorOf({}, "[model]\ntype = \"A\"\neta = 0.5.5\n") ==
+        "malformed TOML in test.toml line 3 column 10: expected decimal digit or exponent, saw '.' (in a floating-point)\n"
+        " 3 | eta = 0.5.5\n"
+        "   |          ^");
+  CHECK_THAT(errorOf({}, "[model]\neta = 0.5\n[model]\neta = 0.6\n"),
+             Catch::StartsWith("malformed TOML in test.toml line 3 column 1: cannot redefine existing table 'model'"));
+  // fuzz/seeds/fuzz_config/toml11-literal-string-overflow.toml: toml11 3.7 read past its
+  // buffer on it (AddressSanitizer, location::reset from parse_literal_string).
+  const std::string finding = "[model]\n'yp\xcf\xcf[''''\xcf\xcf\xcf\xcf";
+  CHECK_THAT(errorOf({}, finding), Catch::StartsWith("malformed TOML in test.toml line 2 column "));
+}
+
+TEST_CASE("A number past 64 bits names its key, range and line, wherever it is written", "[apps]") {
+  CHECK(errorOf({}, "# comment\nseed = 18446744073709551615\n") ==
+        "seed must be in [0, 9223372036854775807] (test.toml line 2) (got 18446744073709551615, past 64 bits)");
+  CHECK(errorOf({}, "seed = -9_223_372_036_854_775_809\n") ==
+        "seed must be in [0, 9223372036854775807] (test.toml line 1) (got -9_223_372_036_854_775_809, past 64 bits)");
+  CHECK(errorOf({}, "[pile]\nlayers = [10, 99999999999999999999999 , 8]\n") ==
+        "pile.layers must be at least 1 layer, each in [3, 100000] grains (test.toml line 2) (got 99999999999999999999999, past 64 bits)");
+  CHECK(errorOf({}, "[model]\neta = 1e400\n") == "model.eta must be in [0, 1] (test.toml line 2) (got 1e400, past 64 bits)");
+  // Two on one line, and a key of another type after them: each is read.
+  CHECK(errorOf({}, "pile = { layers = [99999999999999999999, 99999999999999999999] }\n") ==
+        "pile.layers must be at least 1 layer, each in [3, 100000] grains (test.toml line 1) (got 99999999999999999999, past 64 bits)");
+  CHECK(errorOf({"seed=0x1_0000_0000_0000_0000"}) == "seed must be in [0, 9223372036854775807] (got 0x1_0000_0000_0000_0000, past 64 bits)");
+  // The largest and smallest 64-bit integers are read exactly.
+  CHECK(load({"seed=9223372036854775807"}).seed == 9223372036854775807ULL);
+  CHECK(errorOf({"seed=-9223372036854775808"}) == "seed must be in [0, 9223372036854775807] (got -9223372036854775808)");
+  // A string that looks like one is a string.
+  CHECK(errorOf({}, "seed = \"99999999999999999999\"\n") ==
+        "seed must be an integer in [0, 9223372036854775807] (test.toml line 1) (got string)");
 }
