@@ -11,6 +11,16 @@ target_include_directories(grainpile_tests PRIVATE ${CMAKE_SOURCE_DIR}/src)
 # -w NoTests: a discovered name that matches no test case fails instead of passing empty.
 catch_discover_tests(grainpile_tests EXTRA_ARGS -w NoTests)
 
+# The fuzz targets' seeds and findings (fuzz/seeds/<target>/), replayed through the same
+# entry points in this (non-sanitizer) build: each must end in a success or a clean error,
+# without a crash or a hang (TIMEOUT). New findings of fuzz/run_fuzz.sh go into those folders.
+foreach(target fuzz_config fuzz_state_csv fuzz_checkpoint)
+  add_executable(replay_${target} ${CMAKE_SOURCE_DIR}/fuzz/${target}.cpp ${CMAKE_SOURCE_DIR}/fuzz/replay_main.cpp)
+  target_link_libraries(replay_${target} PRIVATE grainpile_cli)
+  add_test(NAME fuzz_seeds_${target} COMMAND replay_${target} ${CMAKE_SOURCE_DIR}/fuzz/seeds/${target})
+  set_tests_properties(fuzz_seeds_${target} PROPERTIES TIMEOUT 120)
+endforeach()
+
 # End-to-end test of `grainpile fit` (needs bash and python3).
 if(TARGET grainpile_app)
   add_test(NAME cli_fit
