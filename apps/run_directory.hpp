@@ -35,6 +35,9 @@ inline constexpr const char* kDsd = "dsd.csv";
 inline constexpr const char* kRoughness = "roughness.csv";
 inline constexpr const char* kEnergies = "energies.csv";
 inline constexpr const char* kTilts = "tilts.csv";
+/// The run's log. A checkpoint records its size too (after the checkpoint's own line), so
+/// that a resumed run can drop the lines it writes again (trimLogForResume).
+inline constexpr const char* kLog = "log.txt";
 /// The advisory lock of the writer (RunLock); not an output.
 inline constexpr const char* kLock = "run.lock";
 /// The tables a checkpoint records the size of, and that a resumed run appends to.

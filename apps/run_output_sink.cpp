@@ -64,7 +64,7 @@ OutputSink::OutputSink(const fs::path& dir, const RunConfig& config, const model
   open(tilts_, run_files::kTilts,
        "tilt_deg,duration_s,arrested,onset,t_aval_s,t_W_s,W_min_m,roughness_minima,n_surface,n_top,"
        "surface_rule,steps,rhs_evaluations,rejected_steps,wall_s");
-  log_.open(dir_ / "log.txt", append);
+  log_.open(dir_ / run_files::kLog, append);
   if (config.output.snapshots) fs::create_directories(dir_ / "snapshots");
   started_ = std::chrono::steady_clock::now();
 }
@@ -201,10 +201,15 @@ void OutputSink::onCheckpoint(const protocol::ProtocolState& ps, CheckpointReaso
   for (OutputFile* f : {&displacements_, &displacementEvents_, &dsd_, &roughness_, &energies_, &tilts_}) f->sync();
   for (const std::string& name : run_files::checkpointedTables())
     c.outputs.push_back({name, std::uint64_t(fs::file_size(dir_ / name))});
+  // The log as it will be once this checkpoint's own line is written: a run resumed from here
+  // writes again every progress line after it (trimLogForResume).
+  const std::string position = describePosition(ps, config_.protocol);
+  const std::string line = reason != CheckpointReason::Interval ? "checkpoint: " + position : "";
+  c.outputs.push_back({run_files::kLog, std::uint64_t(fs::file_size(dir_ / run_files::kLog)) + (line.empty() ? 0 : line.size() + 1)});
   c.protocol = ps;
   protocol::writeCheckpointFile(dir_ / run_files::kCheckpoint, c, dir_ / run_files::kPreviousCheckpoint);
-  lastCheckpoint_ = describePosition(ps, config_.protocol);
-  if (reason != CheckpointReason::Interval) log("checkpoint: " + lastCheckpoint_);
+  lastCheckpoint_ = position;
+  if (!line.empty()) log(line);
 }
 
 bool OutputSink::stopRequested() { return checkpoint_.stopSignal != nullptr && *checkpoint_.stopSignal != 0; }

@@ -1,9 +1,11 @@
 // One run of the tilt protocol into a run directory, new or resumed.
 #include "run_session.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <optional>
 #include <memory>
 #include <sstream>
@@ -261,6 +263,36 @@ void restoreCheckpoint(const fs::path& dir, const CheckpointChoice& choice) {
   fsyncDirectory(dir);
 }
 
+/// Whether a line of log.txt is one of a run's progress lines (OutputSink, driveRun), which a
+/// run resumed from a checkpoint writes again for everything after the checkpoint.
+bool isProgressLine(const std::string& line) {
+  for (const char* prefix : {"settled: ", "tilt ", "onset at tilt ", "checkpoint: ", "avalanche at ", "no avalanche up to "})
+    if (line.rfind(prefix, 0) == 0) return true;
+  return false;
+}
+
+/// Cuts log.txt back to its size at the checkpoint (when the checkpoint records it), keeping
+/// those lines after it that the resumed run does not write again: an interruption, a
+/// failure, an earlier resume. Without this a run killed inside a tilt and resumed from the
+/// checkpoint before it said "tilt N deg: ..." twice.
+void trimLogForResume(const fs::path& dir, const protocol::Checkpoint& checkpoint) {
+  const auto it = std::find_if(checkpoint.outputs.begin(), checkpoint.outputs.end(),
+                               [](const protocol::OutputFileSize& f) { return f.name == run_files::kLog; });
+  const fs::path path = dir / run_files::kLog;
+  if (it == checkpoint.outputs.end() || !fs::is_regular_file(path)) return;
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Unreadable, shorter than recorded, or not cut at a line's end: edited; left as it is.
+  if (!in || text.size() != fs::file_size(path) || text.size() < it->bytes || (it->bytes > 0 && text[it->bytes - 1] != '\n')) return;
+  std::string kept;
+  std::istringstream tail(text.substr(it->bytes));
+  for (std::string line; std::getline(tail, line);)
+    if (!line.empty() && !isProgressLine(line)) kept += line + "\n";
+  if (kept == text.substr(it->bytes)) return;
+  const std::string head = text.substr(0, it->bytes);
+  writeFileAtomically(path, [&](std::ostream& out) { out << head << kept; });
+}
+
 }  // namespace
 
 model::Pile buildRunPile(const RunConfig& config, const std::optional<fs::path>& initialStateOverride) {
@@ -302,8 +334,14 @@ nlohmann::json runToDirectory(const RunConfig& config, const fs::path& dir, cons
 nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& opt) {
   const std::string where = "--resume " + dir.string();
   if (!fs::is_directory(dir)) throw ConfigError(where + ": no such directory");
-  if (!fs::exists(dir / kMarker) || !fs::exists(dir / run_files::kSummary))
-    throw ConfigError(where + ": not a grainpile run directory (no " + kMarker + " or summary.json)");
+  if (!fs::exists(dir / kMarker))
+    throw ConfigError(where + ": not a grainpile run directory (no " + kMarker + ")");
+  // The marker is written first, summary.json (with the configuration) once the pile is built
+  // and the tables are open: a run stopped in between left nothing to continue.
+  if (!fs::exists(dir / run_files::kSummary))
+    throw ConfigError(where + ": the run was stopped before it wrote summary.json, so its configuration is not "
+                      "known and there is nothing to resume; start it again with `grainpile run ... --out " +
+                      dir.string() + " --force`");
   // Held until the resumed run ends: a second writer is refused.
   const RunLock lock(dir);
   nlohmann::json summary;
@@ -382,7 +420,9 @@ nlohmann::json resumeDirectory(const fs::path& dir, const RunDirectoryOptions& o
                         std::to_string(it->bytes) + " bytes): cannot continue it");
   }
   // Cut every table back to the checkpoint: rows written after it are written again.
-  for (const auto& f : checkpoint.outputs) fs::resize_file(dir / f.name, f.bytes);
+  for (const auto& f : checkpoint.outputs)
+    if (f.name != run_files::kLog) fs::resize_file(dir / f.name, f.bytes);
+  trimLogForResume(dir, checkpoint);
 
   OutputSink sink(dir, config, protocol.system(), opt.progress, true,
                   {checkpoint.config, checkpoint.pileHash, opt.stopSignal});

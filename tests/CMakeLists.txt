@@ -46,11 +46,13 @@ if(TARGET grainpile_app)
     add_test(NAME cli_resume_${method}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_resume_cli.sh $<TARGET_FILE:grainpile_app> ${method})
   endforeach()
+  add_test(NAME cli_checkpoint_files
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_checkpoint_files_cli.sh $<TARGET_FILE:grainpile_app>)
   add_test(NAME cli_lock
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_lock_cli.sh $<TARGET_FILE:grainpile_app>)
   add_test(NAME cli_interrupt
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interrupt_cli.sh $<TARGET_FILE:grainpile_app>)
-  foreach(part tables files summary torn)
+  foreach(part tables files summary torn alloc)
     add_test(NAME cli_write_failures_${part}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_write_failures_cli.sh $<TARGET_FILE:grainpile_app> ${part})
   endforeach()

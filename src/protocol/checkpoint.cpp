@@ -1,6 +1,7 @@
 #include "grainpile/protocol/checkpoint.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <array>
@@ -403,10 +404,37 @@ void writeCheckpointFile(const fs::path& path, const Checkpoint& checkpoint, con
 }
 
 Checkpoint readCheckpointFile(const fs::path& path, const std::string& expectedVersion) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError("checkpoint " + path.string() + " cannot be read");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw ConfigError("checkpoint " + path.string() + " cannot be read");
+  // Only a regular file (a symbolic link to one) of at most kMaxCheckpointBytes is read: not
+  // a directory, and not a device or FIFO, which would block or never end. O_NONBLOCK: opening
+  // a FIFO does not wait for a writer; the type is checked on what was opened.
+  const std::string name = "checkpoint " + path.string();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throw ConfigError(name + " cannot be read: " + std::strerror(errno));
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw ConfigError(name + " cannot be read: " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) {
+    const char* kind = S_ISDIR(st.st_mode) ? "a directory" : S_ISCHR(st.st_mode) ? "a character device"
+                       : S_ISBLK(st.st_mode) ? "a block device" : S_ISFIFO(st.st_mode) ? "a FIFO"
+                       : S_ISSOCK(st.st_mode) ? "a socket" : "not a file";
+    throw ConfigError(name + " is not a regular file (" + kind + ")");
+  }
+  if (std::uint64_t(st.st_size) > kMaxCheckpointBytes)
+    throw ConfigError(name + " is " + std::to_string(st.st_size) + " bytes, more than the " +
+                      std::to_string(kMaxCheckpointBytes) + " a checkpoint may have: it is not one");
+  std::string bytes(std::size_t(st.st_size), '\0');
+  std::size_t got = 0;
+  while (got < bytes.size()) {
+    const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw ConfigError(name + " cannot be read: " + std::strerror(errno));
+    if (n == 0) break;  // shorter now than fstat said: decoded as it is (truncated)
+    got += std::size_t(n);
+  }
+  bytes.resize(got);
   return decodeCheckpoint(bytes, expectedVersion, path.string());
 }
 

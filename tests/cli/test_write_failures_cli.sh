@@ -8,12 +8,14 @@
 #  - a failed write of summary.json leaves the previous summary.json intact (stderr names the
 #    file), and --resume then works;
 #  - a crash between the checkpoint's two renames (checkpoint.prev.bin and a valid
-#    checkpoint.bin.tmp, no checkpoint.bin) resumes from checkpoint.bin.tmp.
-# Usage: test_write_failures_cli.sh /path/to/grainpile tables|files|summary|torn
+#    checkpoint.bin.tmp, no checkpoint.bin) resumes from checkpoint.bin.tmp;
+#  - alloc: memory that runs out after start-up (std::bad_alloc, under ulimit -v) ends the run
+#    with exit 1 and summary.json "failed" with the message.
+# Usage: test_write_failures_cli.sh /path/to/grainpile tables|files|summary|torn|alloc
 set -euo pipefail
 
-bin=${1:?usage: test_write_failures_cli.sh /path/to/grainpile tables|files|summary|torn}
-part=${2:?tables, files, summary or torn}
+bin=${1:?usage: test_write_failures_cli.sh /path/to/grainpile tables|files|summary|torn|alloc}
+part=${2:?tables, files, summary, torn or alloc}
 here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -25,7 +27,7 @@ args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.
       --set protocol.t_max=0.04 --set protocol.min_time=0.02 --set protocol.post_onset_time=0.01
       --set checkpoint.interval=0.01)
 
-if [ "$part" != torn ]; then
+if [ "$part" != torn ] && [ "$part" != alloc ]; then
 "$bin" run "${args[@]}" --out "$work/ref" > /dev/null
 fi
 
@@ -116,6 +118,28 @@ grep -q "resumed from the checkpoint at" "$dir/log.txt" || fail "torn: the run w
 python3 "$here/compare_runs.py" "$work/slowref" "$dir" > "$work/torn.cmp" 2>&1 ||
   fail "torn: the resumed run differs from the uninterrupted one: $(head -5 "$work/torn.cmp")"
 echo "ok: torn between renames -> $(cat "$work/torn.err")"
+fi
+
+# Memory runs out after start-up: a pile of 120000 grains (past the size budget: --allow-large)
+# needs about 100 MB; its first tilt's roughness snapshot ring, 1000 snapshots of the ~120000
+# grains of the top three layers, 960 MB more, which ulimit -v refuses. The run has written
+# summary.json ("running") by then; the std::bad_alloc must end it as "failed", exit 1.
+if [ "$part" = alloc ]; then
+  dir=$work/alloc
+  code=0
+  (ulimit -v 700000 && exec "$bin" run --quiet --allow-large --set "pile.layers=[40000, 39999, 40000]" \
+     --set protocol.settle_time=0 --set observe.roughness_snapshots=1000 --set output.snapshots=false \
+     --out "$dir") > /dev/null 2> "$work/alloc.err" || code=$?
+  [ "$code" -eq 1 ] || fail "alloc: exit $code, expected 1 ($(cat "$work/alloc.err"))"
+  if [ -f "$dir/summary.json" ]; then
+    [ "$(field "$dir/summary.json" status)" = failed ] || fail "alloc: summary status $(field "$dir/summary.json" status)"
+    error=$(field "$dir/summary.json" error)
+    [[ $error == *bad_alloc* ]] || fail "alloc: summary.json error: $error"
+    grep -q "^failed: .*bad_alloc" "$dir/log.txt" || fail "alloc: log.txt: $(tail -n 2 "$dir/log.txt")"
+    echo "ok: alloc -> exit $code, summary.json error \"$error\""
+  else
+    fail "alloc: no summary.json (the memory ran out before start-up): $(cat "$work/alloc.err")"
+  fi
 fi
 
 if [ "$failures" -ne 0 ]; then

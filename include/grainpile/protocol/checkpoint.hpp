@@ -88,7 +88,18 @@ Checkpoint decodeCheckpoint(std::string_view bytes, const std::string& expectedV
 void writeCheckpointFile(const std::filesystem::path& path, const Checkpoint& checkpoint,
                          const std::filesystem::path& previous = {});
 
-/// Reads and decodes path. @throws ConfigError as decodeCheckpoint, or if it cannot be read
+/// The largest checkpoint file readCheckpointFile reads: 4 GiB, a stated cap. Within the size
+/// budget (apps/config_schema.cpp, runBudget: at most 1e5 grains) a checkpoint is at most about
+/// 0.8 GB: 8 bytes x 1000 roughness snapshots x 1e5 top-layer grains for the Eq. 6-7 ring, plus
+/// some 100 bytes per grain (docs/checkpoints.md).
+inline constexpr std::uint64_t kMaxCheckpointBytes = std::uint64_t(4) << 30;
+
+/**
+ * Reads and decodes path, which must be a regular file (or a symbolic link to one) of at most
+ * kMaxCheckpointBytes.
+ * @throws ConfigError naming the file as decodeCheckpoint, or if it cannot be opened, is not
+ *   a regular file (a directory, a device, a FIFO) or is larger than kMaxCheckpointBytes
+ */
 Checkpoint readCheckpointFile(const std::filesystem::path& path, const std::string& expectedVersion);
 
 }  // namespace grainpile::protocol
