@@ -28,7 +28,9 @@
 #include "ensemble_report.hpp"
 #include "exit_code.hpp"
 #include "plot_script.hpp"
+#include "run_command.hpp"
 #include "grainpile/core/error.hpp"
+#include "grainpile/core/output_file.hpp"
 #include "run_directory.hpp"
 
 extern char** environ;
@@ -113,7 +115,8 @@ void prepareEnsembleDirectory(const fs::path& dir) {
                         " exists, is not empty and is not a grainpile ensemble directory; choose another");
   }
   fs::create_directories(dir);
-  if (!fs::exists(dir / kMarker)) std::ofstream(dir / kMarker) << "grainpile ensemble directory\n";
+  if (!fs::exists(dir / kMarker))
+    writeFileAtomically(dir / kMarker, [](std::ostream& out) { out << "grainpile ensemble directory\n"; });
 }
 
 /// The first key where two resolved configurations differ, as "a.b.c".
@@ -420,6 +423,7 @@ int runUnderMpi(EnsembleOptions& opt) {
 }
 
 int ensembleCommand(EnsembleOptions& opt) {
+  checkOutDirectory(opt.settings.out);  // as `grainpile run --out`: '', /proc/x, a file's sub-path
   for (const std::string& g : opt.gridTexts) opt.settings.grid.push_back(parseGridOption(g));
   const std::int64_t seeds = integerOption("--seeds", opt.seedsText, 1, kMaxEnsembleSeeds);
   const std::int64_t seed0 = integerOption("--seed0", opt.seed0Text, 0, kMaxSeed);

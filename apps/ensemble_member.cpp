@@ -105,10 +105,13 @@ MemberRecord recordFromJson(const json& j) {
 
 std::string memberStatus(const fs::path& dir) { return RunDirectory(dir).status(); }
 
-void requireCompleteTables(const fs::path& dir) {
+void requireCompleteTables(const fs::path& dir, const json& summary) {
   const RunDirectory run(dir);
+  // A run completed by this version records its tables' sizes in summary.json: they must be
+  // exactly those. An earlier version's run: at least the sizes its last checkpoint recorded.
+  const json* completed = summary.is_object() && summary.contains("table_bytes") ? &summary["table_bytes"] : nullptr;
   std::vector<protocol::OutputFileSize> recorded;
-  if (fs::exists(run.file(run_files::kCheckpoint))) {
+  if (!completed && fs::exists(run.file(run_files::kCheckpoint))) {
     try {
       recorded = protocol::readCheckpointFile(run.file(run_files::kCheckpoint), runVersionString()).outputs;
     } catch (const std::exception&) {
@@ -118,10 +121,20 @@ void requireCompleteTables(const fs::path& dir) {
   for (const std::string& name : run_files::checkpointedTables()) {
     const fs::path path = run.file(name);
     if (!fs::is_regular_file(path)) throw Error(path.string() + " is missing");
+    const std::uint64_t bytes = fs::file_size(path);
+    if (completed) {
+      if (!completed->is_object() || !completed->contains(name) || !(*completed)[name].is_number_unsigned())
+        throw Error(run.file(run_files::kSummary).string() + " does not record the size of " + name);
+      const std::uint64_t expected = (*completed)[name].get<std::uint64_t>();
+      if (bytes != expected)
+        throw Error(path.string() + " holds " + std::to_string(bytes) + " bytes, not the " + std::to_string(expected) +
+                    " it had when the run completed (summary.json)");
+      continue;
+    }
     for (const auto& f : recorded)
-      if (f.name == name && fs::file_size(path) < f.bytes)
-        throw Error(path.string() + " holds " + std::to_string(fs::file_size(path)) +
-                    " bytes, fewer than the " + std::to_string(f.bytes) + " its last checkpoint recorded");
+      if (f.name == name && bytes < f.bytes)
+        throw Error(path.string() + " holds " + std::to_string(bytes) + " bytes, fewer than the " +
+                    std::to_string(f.bytes) + " its last checkpoint recorded");
   }
 }
 
@@ -138,7 +151,7 @@ MemberRecord readMemberRecord(const fs::path& dir, std::size_t index) {
   }
   if (r.status != "completed")
     throw Error(run.file(run_files::kSummary).string() + ": status is \"" + r.status + "\", not completed or failed");
-  requireCompleteTables(dir);
+  requireCompleteTables(dir, summary);
   r.thetaAvalDeg = optionalNumber(summary, "theta_aval_deg");
   r.tAval = optionalNumber(summary, "t_aval_s");
   r.tW = optionalNumber(summary, "t_W_at_aval_s");

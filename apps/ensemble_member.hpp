@@ -52,9 +52,11 @@ MemberRecord recordFromJson(const nlohmann::json& j);
 /// The status in dir/summary.json ("completed", "failed", "running", ...); "" when there is
 /// no readable summary.json.
 std::string memberStatus(const std::filesystem::path& dir);
-/// A completed member's tables exist and are no shorter than its last checkpoint recorded.
+/// A completed member's tables exist and have exactly the sizes its summary.json records
+/// ("table_bytes", written at completion); for a summary without them (an earlier version),
+/// are no shorter than its last checkpoint recorded.
 /// @throws Error naming the table otherwise
-void requireCompleteTables(const std::filesystem::path& dir);
+void requireCompleteTables(const std::filesystem::path& dir, const nlohmann::json& summary);
 
 /**
  * Reads a member directory whose summary.json says "completed" or "failed".

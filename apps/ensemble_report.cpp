@@ -7,6 +7,7 @@
 
 #include "grainpile/analysis/ensemble_stats.hpp"
 #include "grainpile/core/error.hpp"
+#include "grainpile/core/output_file.hpp"
 #include "grainpile/version.hpp"
 
 namespace fs = std::filesystem;
@@ -106,16 +107,17 @@ const json& at(const json& j, std::initializer_list<const char*> path) {
   return *node;
 }
 
+/// Written whole or not at all (writeFileAtomically): a rerun replaces it.
 void writeCsv(const fs::path& path, const std::vector<std::string>& header, const std::vector<std::vector<json>>& rows) {
-  std::ofstream out(path);
-  out << "# grainpile " << kVersion << " (" << kGitRevision << ") ensemble; rules and settings in ensemble.json\n";
-  for (std::size_t i = 0; i < header.size(); ++i) out << (i ? "," : "") << header[i];
-  out << '\n';
-  for (const auto& row : rows) {
-    for (std::size_t i = 0; i < row.size(); ++i) out << (i ? "," : "") << csvField(row[i]);
+  writeFileAtomically(path, [&](std::ostream& out) {
+    out << "# grainpile " << kVersion << " (" << kGitRevision << ") ensemble; rules and settings in ensemble.json\n";
+    for (std::size_t i = 0; i < header.size(); ++i) out << (i ? "," : "") << header[i];
     out << '\n';
-  }
-  if (!out) throw Error("cannot write " + path.string());
+    for (const auto& row : rows) {
+      for (std::size_t i = 0; i < row.size(); ++i) out << (i ? "," : "") << csvField(row[i]);
+      out << '\n';
+    }
+  });
 }
 
 }  // namespace
@@ -260,13 +262,7 @@ json buildEnsembleReport(const EnsembleSettings& settings, const EnsemblePlan& p
 }
 
 void writeEnsembleOutputs(const fs::path& dir, const json& report) {
-  const fs::path tmp = dir / "ensemble.json.tmp";
-  {
-    std::ofstream out(tmp);
-    out << std::setw(2) << report << '\n';
-    if (!out) throw Error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, dir / "ensemble.json");
+  writeFileAtomically(dir / "ensemble.json", [&](std::ostream& out) { out << std::setw(2) << report << '\n'; });
 
   auto tauColumns = [](const json& t) -> std::vector<json> {
     return {at(t, {"tilt_deg"}), at(t, {"samples_at_least_min_s"}), at(t, {"fit", "tau"}),

@@ -192,6 +192,11 @@ nlohmann::json driveRun(const RunConfig& config, const fs::path& dir, const RunD
     summary["status"] = "completed";
     summary.erase("last_checkpoint");
     sink.flushAll();
+    // The tables' sizes as completed: an ensemble takes a member as completed only when its
+    // tables still have exactly these (requireCompleteTables).
+    nlohmann::json tableBytes = nlohmann::json::object();
+    for (const std::string& name : run_files::checkpointedTables()) tableBytes[name] = fs::file_size(dir / name);
+    summary["table_bytes"] = tableBytes;
     RunDirectory(dir).writeSummary(summary);
     if (result.avalanche)
       out << "avalanche at " << result.avalancheTiltDeg << " deg, t_aval = " << result.avalancheTime << " s";

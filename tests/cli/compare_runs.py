@@ -5,7 +5,8 @@ Every output file must exist in both and be byte-identical, except:
   - log.txt (wall times, resume notes) and checkpoint*.bin (written at different moments);
   - run.lock (the writer's lock, with its PID);
   - tilts.csv: compared without its wall_s column;
-  - summary.json: compared as JSON without any "wall_s" field.
+  - summary.json: compared as JSON without any "wall_s" field, and without "table_bytes"
+    (the tables' sizes, which tilts.csv's wall_s column changes; the tables are compared).
   - with --except-config SECTION.KEY (repeatable): that configuration key in summary.json;
   - with --any-version: the version stamps ("grainpile X.Y.Z (REV)" in the '#' lines, and
     summary.json's grainpile_version and git_revision), to compare two builds' outputs.
@@ -40,7 +41,7 @@ def files(root):
 
 
 def strip_wall(value):
-    skip = {'wall_s', 'grainpile_version', 'git_revision'} if ANY_VERSION else {'wall_s'}
+    skip = {'wall_s', 'table_bytes', 'grainpile_version', 'git_revision'} if ANY_VERSION else {'wall_s', 'table_bytes'}
     if isinstance(value, dict):
         return {k: strip_wall(v) for k, v in value.items() if k not in skip}
     if isinstance(value, list):

@@ -4,7 +4,7 @@
 # aggregates of an uninterrupted ensemble. The members are held with SIGSTOP before the parent
 # is killed, so that none can finish on its own in the meantime (a stopped process still dies
 # of SIGKILL): no timing races. A completed member whose table is shorter than its last
-# checkpoint recorded is run again.
+# checkpoint recorded, or longer than when it completed, is run again. A bad --out: exit 2.
 # Usage: test_ensemble_kill_cli.sh /path/to/grainpile
 set -euo pipefail
 
@@ -96,6 +96,35 @@ if same_results "$work/ref/ensemble.json" "$work/cut/ensemble.json"; then
 else
   fail "a completed member with a cut table was taken as completed"
 fi
+
+# A completed member whose table is longer than when it completed (a row appended) is not
+# taken as completed either: summary.json records the tables' exact sizes at completion.
+cp -r "$work/ref" "$work/long"
+table=$(find "$work/long" -name displacements.csv | sort | head -n 1)
+tail -n 1 "$table" >> "$table"
+code=0
+"$bin" "${ensemble[@]}" --out "$work/long" > "$work/long.txt" 2>&1 || code=$?
+[[ $code -eq 0 ]] || fail "rerun with a longer table: exit $code ($(cat "$work/long.txt"))"
+grep -qF "it had when the run completed (summary.json)); running it again" "$work/long.txt" ||
+  fail "a member with a longer table was not named as run again: $(cat "$work/long.txt")"
+if same_results "$work/ref/ensemble.json" "$work/long/ensemble.json"; then
+  ok "a completed member with a table longer than summary.json records is run again"
+else
+  fail "a completed member with a longer table was taken as completed"
+fi
+
+# --out is checked as `grainpile run --out` checks it, before anything is run: exit 2.
+touch "$work/afile"
+for bad in "" /proc/grainpile-x "$work/afile/sub" "$work/afile"; do
+  code=0
+  "$bin" "${ensemble[@]}" --out "$bad" > "$work/bad.txt" 2>&1 || code=$?
+  if [[ $code -eq 2 ]] && grep -q -- "--out" "$work/bad.txt"; then
+    ok "ensemble --out '$bad': exit 2: $(head -n 1 "$work/bad.txt")"
+  else
+    fail "ensemble --out '$bad': exit $code: $(cat "$work/bad.txt")"
+  fi
+done
+[[ ! -e /proc/grainpile-x ]] || fail "/proc/grainpile-x was created"
 
 if ((failures > 0)); then
   echo "$failures failure(s)" >&2
