@@ -18,3 +18,14 @@ endforeach()
 # that must hold, on the study pile with short tilts; needs the grainpile executable.
 add_test(NAME validation_statistics COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/statistics_quick.py ${PROJECT_BINARY_DIR})
 set_tests_properties(validation_statistics PROPERTIES LABELS validation TIMEOUT 300)
+
+# Kill trials (kill_trials.py): the short version, two runs (Verlet, ARKODE) each killed with
+# SIGKILL at a random moment and again while resuming, each finished run compared with the
+# uninterrupted one bit for bit. The full version (32 runs and the ensemble) is run by hand:
+# validation/kill_trials.py build/grainpile (validation/README.md).
+if(TARGET grainpile_app)
+  add_test(NAME validation_kill_trials_short
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/kill_trials.py $<TARGET_FILE:grainpile_app>
+      --trials 1 --cases verlet,arkode --ensemble-trials 0 --double 1.0)
+  set_tests_properties(validation_kill_trials_short PROPERTIES LABELS validation TIMEOUT 300)
+endif()
