@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -188,15 +189,8 @@ bool printableUtf8(const std::string& text) {
 }
 
 /// "malformed TOML in NAME line L column C: <cause>", then the line with a caret under the column.
-[[noreturn]] void malformed(const std::string& name, const std::string& text, const toml::parse_error& e) {
-  std::string cause(e.description());
-  // toml++ says "Error while parsing <what>: <cause>".
-  const std::string prefix = "Error while parsing ";
-  if (cause.rfind(prefix, 0) == 0 && cause.find(": ") != std::string::npos) {
-    const std::string what = cause.substr(prefix.size(), cause.find(": ") - prefix.size());
-    cause = cause.substr(cause.find(": ") + 2) + " (in a " + what + ")";
-  }
-  const std::uint32_t line = e.source().begin.line, column = e.source().begin.column;
+[[noreturn]] void malformed(const std::string& name, const std::string& text, std::uint32_t line, std::uint32_t column,
+                            const std::string& cause) {
   std::ostringstream out;
   out << "malformed TOML in " << name;
   if (line > 0) out << " line " << line << " column " << column;
@@ -216,7 +210,93 @@ bool printableUtf8(const std::string& text) {
   throw ConfigError(out.str());
 }
 
+[[noreturn]] void malformed(const std::string& name, const std::string& text, const toml::parse_error& e) {
+  std::string cause(e.description());
+  // toml++ says "Error while parsing <what>: <cause>".
+  const std::string prefix = "Error while parsing ";
+  if (cause.rfind(prefix, 0) == 0 && cause.find(": ") != std::string::npos) {
+    const std::string what = cause.substr(prefix.size(), cause.find(": ") - prefix.size());
+    cause = cause.substr(cause.find(": ") + 2) + " (in a " + what + ")";
+  }
+  malformed(name, text, e.source().begin.line, e.source().begin.column, cause);
+}
+
+/**
+ * toml++ 3.3 asks whether a non-ASCII code point is whitespace wherever whitespace may be,
+ * and that test reaches __builtin_unreachable (undefined behaviour) for most of them
+ * (marzer/tomlplusplus issues 190 and 295, fixed upstream after 3.3; found by fuzz_config).
+ * So the text never reaches toml++ with a non-ASCII byte outside a string or a comment (no
+ * TOML 1.0 document has one there), nor, in a multi-line basic string, right after a
+ * backslash or as the first character after a line-ending backslash: those are refused here
+ * as malformed, at their line and column.
+ */
+void refuseUnsafeNonAscii(const std::string& text, const std::string& name) {
+  enum class State { Normal, Comment, Basic, Literal, MultiBasic, MultiLiteral };
+  State state = State::Normal;
+  auto refuse = [&](std::size_t at, const std::string& why) {
+    std::uint32_t line = 1, column = 1;
+    for (std::size_t p = 0; p < at; ++p) {
+      if (text[p] == '\n') ++line, column = 1;
+      else if ((std::uint8_t(text[p]) & 0xC0) != 0x80) ++column;
+    }
+    malformed(name, text, line, column, why);
+  };
+  auto nonAscii = [&](std::size_t at) { return at < text.size() && (std::uint8_t(text[at]) & 0x80) != 0; };
+  auto starts = [&](std::size_t at, const char* token) { return text.compare(at, std::strlen(token), token) == 0; };
+  const std::size_t n = text.size();
+  for (std::size_t i = starts(0, "\xEF\xBB\xBF") ? 3 : 0; i < n; ++i) {  // after a UTF-8 byte order mark
+    const char c = text[i];
+    switch (state) {
+      case State::Normal:
+        if (nonAscii(i)) refuse(i, "a non-ASCII character outside a string or comment");
+        if (c == '#') state = State::Comment;
+        else if (starts(i, "\"\"\"")) state = State::MultiBasic, i += 2;
+        else if (c == '"') state = State::Basic;
+        else if (starts(i, "'''")) state = State::MultiLiteral, i += 2;
+        else if (c == '\'') state = State::Literal;
+        break;
+      case State::Comment:
+        if (c == '\n') state = State::Normal;
+        break;
+      case State::Basic:
+        if (c == '\\') ++i;  // an escape (toml++ refuses a bad one)
+        else if (c == '"' || c == '\n') state = State::Normal;
+        break;
+      case State::Literal:
+        if (c == '\'' || c == '\n') state = State::Normal;
+        break;
+      case State::MultiBasic:
+        if (c == '\\') {
+          if (nonAscii(i + 1)) refuse(i + 1, "a non-ASCII character right after a backslash in a multi-line string");
+          if (i + 1 < n && (text[i + 1] == ' ' || text[i + 1] == '\t' || text[i + 1] == '\r' || text[i + 1] == '\n')) {
+            std::size_t j = i + 1;
+            while (j < n && (text[j] == ' ' || text[j] == '\t' || text[j] == '\r' || text[j] == '\n')) ++j;
+            if (nonAscii(j))
+              refuse(j, "toml++ 3.3 cannot read a non-ASCII character as the first after a line-ending backslash "
+                        "(escape it as \\uXXXX)");
+            i = j - 1;
+          } else {
+            ++i;
+          }
+        } else if (starts(i, "\"\"\"")) {
+          std::size_t j = i;
+          while (j < n && j < i + 5 && text[j] == '"') ++j;
+          state = State::Normal, i = j - 1;
+        }
+        break;
+      case State::MultiLiteral:
+        if (starts(i, "'''")) {
+          std::size_t j = i;
+          while (j < n && j < i + 5 && text[j] == '\'') ++j;
+          state = State::Normal, i = j - 1;
+        }
+        break;
+    }
+  }
+}
+
 Node parseText(std::string text, const std::string& name) {
+  refuseUnsafeNonAscii(text, name);
   const std::string original = text;
   TooLarge tooLarge;
   while (true) {

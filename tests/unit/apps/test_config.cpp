@@ -353,3 +353,21 @@ TEST_CASE("A number past 64 bits names its key, range and line, wherever it is w
   CHECK(errorOf({}, "seed = \"99999999999999999999\"\n") ==
         "seed must be an integer in [0, 9223372036854775807] (test.toml line 1) (got string)");
 }
+
+TEST_CASE("Non-ASCII characters reach toml++ 3.3 only where it reads them safely", "[apps]") {
+  // In strings and comments: read.
+  CHECK(load({}, "quick", "# d\xc3\xa9j\xc3\xa0 vu\n[pile]\ninitial_state = \"\xcf\xa2.csv\" # \xcf\xa2\n")
+            .initialState == "\xcf\xa2.csv");
+  CHECK(load({}, "quick", "\xEF\xBB\xBF[protocol]\nt_max = 0.5\n").protocol.tiltDuration == 0.5);  // a byte order mark
+  CHECK(load({}, "quick", "[pile]\ninitial_state = '''\n\xcf\xa2'''\n").initialState == "\xcf\xa2");
+  // fuzz/seeds/fuzz_config/toml++-nonascii-whitespace.toml: U+03E2 where whitespace may be;
+  // toml++ 3.3 reaches __builtin_unreachable there.
+  CHECK(errorOf({}, "[pile]\nlayers = [10, \xcf\xa2\n") ==
+        "malformed TOML in test.toml line 2 column 15: a non-ASCII character outside a string or comment\n"
+        " 2 | layers = [10, \xcf\xa2\n"
+        "   |               ^");
+  CHECK_THAT(errorOf({}, "a = \"\"\"\\\n\xc2\xa7\"\"\"\n"),  // marzer/tomlplusplus issue 190
+             Catch::StartsWith("malformed TOML in test.toml line 2 column 1: toml++ 3.3 cannot read a non-ASCII character"));
+  CHECK_THAT(errorOf({}, "a = \"\"\"\\\xc2\xa7\"\"\"\n"),
+             Catch::StartsWith("malformed TOML in test.toml line 1 column 9: a non-ASCII character right after a backslash"));
+}
