@@ -11,6 +11,16 @@ target_include_directories(grainpile_tests PRIVATE ${CMAKE_SOURCE_DIR}/src)
 # -w NoTests: a discovered name that matches no test case fails instead of passing empty.
 catch_discover_tests(grainpile_tests EXTRA_ARGS -w NoTests)
 
+# The fuzz targets' seeds and findings (fuzz/seeds/<target>/), replayed through the same
+# entry points in this (non-sanitizer) build: each must end in a success or a clean error,
+# without a crash or a hang (TIMEOUT). New findings of fuzz/run_fuzz.sh go into those folders.
+foreach(target fuzz_config fuzz_state_csv fuzz_checkpoint)
+  add_executable(replay_${target} ${CMAKE_SOURCE_DIR}/fuzz/${target}.cpp ${CMAKE_SOURCE_DIR}/fuzz/replay_main.cpp)
+  target_link_libraries(replay_${target} PRIVATE grainpile_cli)
+  add_test(NAME fuzz_seeds_${target} COMMAND replay_${target} ${CMAKE_SOURCE_DIR}/fuzz/seeds/${target})
+  set_tests_properties(fuzz_seeds_${target} PROPERTIES TIMEOUT 120)
+endforeach()
+
 # End-to-end test of `grainpile fit` (needs bash and python3).
 if(TARGET grainpile_app)
   add_test(NAME cli_fit
@@ -47,11 +57,13 @@ if(TARGET grainpile_app)
     add_test(NAME cli_passive_${method}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_passive_cli.sh $<TARGET_FILE:grainpile_app> ${method})
   endforeach()
+  add_test(NAME cli_checkpoint_files
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_checkpoint_files_cli.sh $<TARGET_FILE:grainpile_app>)
   add_test(NAME cli_lock
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_lock_cli.sh $<TARGET_FILE:grainpile_app>)
   add_test(NAME cli_interrupt
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interrupt_cli.sh $<TARGET_FILE:grainpile_app>)
-  foreach(part tables files summary torn)
+  foreach(part tables files summary torn alloc)
     add_test(NAME cli_write_failures_${part}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_write_failures_cli.sh $<TARGET_FILE:grainpile_app> ${part})
   endforeach()
