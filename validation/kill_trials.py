@@ -35,6 +35,7 @@ BASE = ['--quiet', '--set', 'pile.layers=[20, 19, 20, 19]', '--set', 'protocol.s
 CASES = {
     'verlet': BASE + ['--set', 'integrator.dt=5e-7'],
     'arkode': BASE + ['--set', 'protocol.tilt_start=20.0', '--set', 'integrator.method=arkode',
+                      '--set', 'integrator.restart_interval=0.01',
                       '--set', 'integrator.rtol=1e-5', '--set', 'integrator.atol_position=1e-8',
                       '--set', 'integrator.atol_velocity=1e-5'],
     'model-b': BASE + ['--set', 'model.type="B"', '--set', 'integrator.dt=5e-7'],

@@ -12,7 +12,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.dirname(os.path.dirname(HERE))
 COMPARE_RUNS = os.path.join(SOURCE, "tests", "cli", "compare_runs.py")
 
-# --set overrides of the quick preset: 78 grains, one settling stage and a few short tilts
+# --set overrides of the quick preset: 74 grains, one settling stage and a few short tilts
 # up to the onset.
 SMALL = {
     "pile.layers": [20, 19, 20, 19],

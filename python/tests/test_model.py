@@ -15,13 +15,13 @@ def cfg():
 
 def test_pile_arrays_are_read_only_views(cfg):
     pile = grainpile.build_pile(cfg)
-    assert pile.grain_count == 78
+    assert pile.grain_count == 74
     for a in (pile.radii, pile.masses, pile.positions, pile.velocities, pile.base_x):
         assert not a.flags.writeable
         assert a.base is not None  # a view, not a copy
         with pytest.raises(ValueError):
             a[0] = 1.0
-    assert pile.positions.shape == (78, 2) and pile.velocities.shape == (78, 2)
+    assert pile.positions.shape == (74, 2) and pile.velocities.shape == (74, 2)
     assert np.all(pile.radii == cfg["grain.radius"])
     state = pile.initial_state()
     assert np.array_equal(state.positions, pile.positions)

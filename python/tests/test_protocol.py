@@ -54,7 +54,7 @@ def test_in_memory_results_equal_the_directory(cli_run):
     assert set(ev["tag"].tolist()) >= {"onset", "end"}
     assert len(res["energies"]["kinetic_J"]) == len(run["energies"]["kinetic_J"])
     # states: the onset and the end of the last tilt
-    assert res["onset_state"] is not None and res["final_state"].grain_count == 78
+    assert res["onset_state"] is not None and res["final_state"].grain_count == 74
 
 
 def test_a_bad_out_is_refused_as_the_command_refuses_it(grainpile_bin, tmp_path):
@@ -94,7 +94,9 @@ CHILD = textwrap.dedent("""
     import sys, grainpile
     sys.path.insert(0, %(tests)r)
     from conftest import SMALL
-    cfg = grainpile.Config(**dict(SMALL, **{"protocol.tilt_start": 16.0}))  # a few seconds
+    # 15 tilts of 0.1 s from 10 degrees, none ended early by arrest: a few seconds
+    cfg = grainpile.Config(**dict(SMALL, **{"protocol.tilt_start": 10.0, "protocol.t_max": 0.1,
+                                            "protocol.arrest_speed": 0.0}))
     print("started", flush=True)
     try:
         if sys.argv[1] == "memory":

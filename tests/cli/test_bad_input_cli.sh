@@ -65,9 +65,9 @@ expect_error set-key "malformed key" --set "model..eta=0.5"
 # Without gravity there is no sqrt(g sigma) to calibrate model B's dashpot at.
 expect_error zero-gravity "model.reference_speed must be > 0 m/s when model.gravity = 0" \
   --set model.type=B --set model.gravity=0
-# A trajectory grain that is not in the pile (the quick pile has 158).
-expect_error trajectory-grain "observe.trajectory: grain 158 is not in the pile (grains 0 to 157)" \
-  --set "observe.trajectory=[0, 158]"
+# A trajectory grain that is not in the pile (the quick pile has 154).
+expect_error trajectory-grain "observe.trajectory: grain 154 is not in the pile (grains 0 to 153)" \
+  --set "observe.trajectory=[0, 154]"
 fi
 
 if [ "$part" = state ] || [ "$part" = all ]; then

@@ -19,7 +19,7 @@ fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.03 --set protocol.tilt_start=26.0
       --set protocol.t_max=0.04 --set protocol.min_time=0.02 --set protocol.post_onset_time=0.01
       --set checkpoint.interval=0.01 --set output.snapshots=true
-      --set "observe.trajectory=[0, 40, 77]" --set observe.trajectory_interval=1e-3)  # samples at the checkpoints too
+      --set "observe.trajectory=[0, 40, 73]" --set observe.trajectory_interval=1e-3)  # samples at the checkpoints too
 # ARKODE cannot save its step state: it restarts every 10 ms, where its checkpoints lie.
 if [ "$method" = verlet ]; then
   args+=(--set integrator.dt=5e-7)  # long enough in wall time to be caught inside a tilt

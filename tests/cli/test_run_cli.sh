@@ -11,12 +11,11 @@ trap 'rm -rf "$work"' EXIT
 failures=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
-# A short run: the quick pile from 22 degrees in short tilts, up to its slide (28-30 degrees).
-# No arrest test (arrest_speed 0): every quiet tilt runs to t_max = 0.1 s, a time of the
-# roughness grid (observe.sample_interval 0.0125 s), so that its last roughness row is at
-# the state file's time.
-short=(--set protocol.tilt_start=22.0 --set protocol.t_max=0.1 --set protocol.post_onset_time=0.02
-       --set protocol.arrest_speed=0)
+# A run of the quick pile up to its slide (30 degrees). No arrest test (arrest_speed 0):
+# every quiet tilt runs to t_max = 0.25 s, a time of the roughness grid
+# (observe.sample_interval 0.0125 s), so that its last roughness row is at the state file's
+# time.
+short=(--set protocol.post_onset_time=0.02 --set protocol.arrest_speed=0)
 "$bin" run --quiet --out "$work/run" "${short[@]}" > "$work/stdout.txt"
 python3 - "$work/run" <<'PY' || failures=$((failures + 1))
 import csv, json, math, os, sys
@@ -41,7 +40,7 @@ assert s['avalanche'] and 0.0 <= s['t_aval_s'] <= s['t_detect_s'], (s['t_aval_s'
 assert 'commencement_rule' in s
 last = [t for t in s['tilts'] if t['onset']][-1]
 assert (last['t_aval_s'], last['t_detect_s']) == (s['t_aval_s'], s['t_detect_s'])
-assert s['config']['protocol']['tilt_start'] == 22.0
+assert s['config']['protocol']['arrest_speed'] == 0.0
 tilts = rows('tilts.csv')
 assert len(tilts) == len(s['tilts']) >= 1
 # D(s): at every sample the counts sum to the number of surface grains.

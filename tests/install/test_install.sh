@@ -96,7 +96,7 @@ cfg = grainpile.Config(**{"pile.layers": [10, 9, 10], "protocol.settle_time": 0.
                           "protocol.t_max": 0.02, "protocol.min_time": 0.01, "protocol.post_onset_time": 0.01})
 summary = grainpile.run(cfg, out="pyrun")
 assert summary["status"] == "completed", summary["status"]
-assert grainpile.read_run("pyrun")["summary"]["grains"] == 29
+assert grainpile.read_run("pyrun")["summary"]["grains"] == 26  # rows of 9, 8, 9 in a box of 10 sigma at spacing 1.02
 print("import grainpile from", os.path.dirname(grainpile.__file__), "ran", summary["result_line"])
 PY
   then

@@ -84,7 +84,7 @@ TEST_CASE("Roughness minimum: the tilt step's transient is skipped", "[analysis]
   CHECK_THAT(m.time, WithinAbs(0.006, kDt));
 }
 
-TEST_CASE("Roughness minimum: undefined samples are left out; bad input is refused", "[analysis]") {
+TEST_CASE("Roughness minimum: undefined samples are left out, and bad input is refused", "[analysis]") {
   Signal s = sample(0.3, [](double t) {
     return 10.0 + ringing(t, 0.5) - 3.0 * std::exp(-std::pow((t - 0.095) / 0.006, 2));
   });
