@@ -1,5 +1,6 @@
 """Onset detection: one run of the tilt protocol in memory; for the avalanche tilt, the
-median displacement s of the surface grains (the D(s) samples) with the onset t_aval, and the
+median displacement s of the surface grains (the D(s) samples) with the onset's commencement
+t_aval and its detection t_detect, and the
 filtered roughness z with its minima and t_W (the lowest), as the run's rules define them
 (docs/physics.md "Events"). --full: the quick preset as it is."""
 import argparse
@@ -20,10 +21,11 @@ cfg = grainpile.Config(**small, **{"observe.sample_interval": 1e-3})
 res = grainpile.run_in_memory(cfg)
 if not res["avalanche"]:
     raise SystemExit("no avalanche up to %g deg: nothing to mark" % cfg["protocol.tilt_max"])
-theta, t_aval = res["theta_aval_deg"], res["t_aval_s"]
+theta, t_aval, t_detect = res["theta_aval_deg"], res["t_aval_s"], res["t_detect_s"]
 tilt = res["tilts"][-1]
 sigma = 2 * cfg["grain.radius"]
-print("onset at %g deg, t_aval = %.4g s, t_W = %s s, minima %s" % (theta, t_aval, tilt["t_W_s"], tilt["roughness_minima_s"]))
+print("onset at %g deg, t_aval = %.4g s (detected at %.4g s), t_W = %s s, minima %s"
+      % (theta, t_aval, t_detect, tilt["t_W_s"], tilt["roughness_minima_s"]))
 
 d = res["displacements"]
 at = d["tilt_deg"] == theta
@@ -34,7 +36,8 @@ ea = e["tilt_deg"] == theta
 fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
 top.plot(times, median, ".-", label="median s of the %d surface grains" % tilt["surface_grains"])
 top.axhline(cfg["observe.onset_distance"], color="grey", ls=":", label="onset distance")
-top.axvline(t_aval, color="red", label="onset t_aval = %.4g s" % t_aval)
+top.axvline(t_aval, color="red", label="commencement t_aval = %.4g s" % t_aval)
+top.axvline(t_detect, color="purple", ls="--", label="detection t_detect = %.4g s" % t_detect)
 top.set_ylabel("s / sigma")
 top.legend(fontsize=8)
 bottom.plot(e["time_s"][ea], e["filtered_roughness_m"][ea] / sigma, label="filtered roughness z")
@@ -43,6 +46,7 @@ for t in tilt["roughness_minima_s"]:
 if tilt["t_W_s"] is not None:
     bottom.axvline(tilt["t_W_s"], color="green", label="lowest minimum t_W = %.4g s" % tilt["t_W_s"])
 bottom.axvline(t_aval, color="red")
+bottom.axvline(t_detect, color="purple", ls="--")
 bottom.set_xlabel("time in the %g deg tilt [s]" % theta)
 bottom.set_ylabel("z / sigma")
 bottom.legend(fontsize=8)

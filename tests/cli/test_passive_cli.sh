@@ -27,10 +27,11 @@ else
          --set integrator.atol_position=1e-8 --set integrator.atol_velocity=1e-5 --set integrator.restart_interval=0.005)
 fi
 
-# Three observation settings: the defaults; finer grids and checkpoints; coarser ones.
+# Three observation settings: the defaults; finer grids and checkpoints, and three grains'
+# trajectories; coarser ones.
 settings=(
   ""
-  "observe.sample_interval=0.003 protocol.check_interval=0.0005 checkpoint.interval=0.01 observe.filter_time=0.002"
+  "observe.sample_interval=0.003 protocol.check_interval=0.0005 checkpoint.interval=0.01 observe.filter_time=0.002 observe.trajectory=[0,40,73] observe.trajectory_interval=1e-4"
   "observe.sample_interval=0.02 protocol.check_interval=0.0025 checkpoint.interval=0.02 observe.filter_time=0.01"
 )
 for k in 0 1 2; do
