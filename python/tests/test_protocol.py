@@ -72,7 +72,10 @@ def test_a_bad_out_is_refused_as_the_command_refuses_it(grainpile_bin, tmp_path)
 def test_the_long_call_releases_the_gil():
     ticks = []
     done = threading.Event()
-    cfg = grainpile.Config(**SMALL)
+    # 15 tilts of 0.03 s from 10 degrees, none ended by arrest: long enough on any machine
+    # for the tick count to tell a held GIL (one or two ticks) from a released one
+    cfg = grainpile.Config(**dict(SMALL, **{"protocol.tilt_start": 10.0, "protocol.t_max": 0.03,
+                                            "protocol.arrest_speed": 0.0}))
 
     def work():
         grainpile.run_in_memory(cfg)
