@@ -95,6 +95,7 @@ struct ArkodeIntegrator::Impl {
   const EventDetector* leftEvents = nullptr;
   std::size_t rootCount = 0;  ///< root functions ARKODE was given
   std::vector<int> rootDirections, rootsFound;
+  double lastGoodTime = 0.0;  ///< of the last finite root-function evaluation [s]
   std::vector<double> evolveStart;  ///< state before an Evolve call, restored on failure
   double relativeTolerance = 0.0;
   std::vector<double> absoluteTolerances;  ///< per component, for errorWeights()
@@ -247,7 +248,14 @@ struct ArkodeIntegrator::Impl {
   static int roots(sunrealtype t, N_Vector y, sunrealtype* gout, void* userData) {
     auto* self = static_cast<Impl*>(userData);
     try {
+      // ARKODE's Illinois iteration can leave the step when a root function's values
+      // underflow its bracketing test; stop there rather than loop (protocol/events.hpp).
+      if (!std::isfinite(t))
+        throw IntegrationError("ARKODE's rootfinding left the step (root function asked at t = " +
+                                   std::to_string(t) + "): an event function with values too close to 0",
+                               self->lastGoodTime);
       self->events->evaluate(t, N_VGetArrayPointer(y), gout);
+      self->lastGoodTime = t;
       return 0;
     } catch (...) {
       self->callbackError = std::current_exception();

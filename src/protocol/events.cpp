@@ -71,16 +71,19 @@ const char* eventName(TiltEvent event) {
   return "";
 }
 
-double neverZero(double g) { return g == 0.0 ? std::numeric_limits<double>::denorm_min() : g; }
+double awayFromZero(double g) {
+  if (!(std::abs(g) < kEventFloor)) return g;  // NaN included: the blow-up checks name it
+  return std::signbit(g) && g != 0.0 ? -kEventFloor : kEventFloor;
+}
 
 integrate::EventDetector tiltEvents(const OnsetCriterion& onset, const FilteredRoughness& filtered,
                                     const CommencementCriterion& commencement) {
   integrate::EventDetector events;
-  events.add({eventName(TiltEvent::Onset), +1, true, [&onset](double, const double* y) { return neverZero(onset(y)); }});
+  events.add({eventName(TiltEvent::Onset), +1, true, [&onset](double, const double* y) { return awayFromZero(onset(y)); }});
   events.add({eventName(TiltEvent::RoughnessMinimum), +1, true,
-              [&filtered](double, const double* y) { return neverZero(filtered.minimumFunction(y)); }});
+              [&filtered](double, const double* y) { return awayFromZero(filtered.minimumFunction(y)); }});
   events.add({eventName(TiltEvent::Commencement), +1, false,
-              [&commencement](double, const double* y) { return neverZero(commencement(y)); }});
+              [&commencement](double, const double* y) { return awayFromZero(commencement(y)); }});
   return events;
 }
 

@@ -16,13 +16,20 @@
  * Eq. 6 from one snapshot of the top three layers (observe/roughness_observer.hpp).
  *
  * Both are watched as named functions of one EventDetector ("onset", "roughness_minimum"),
- * upward crossings, each stopping advance() at its crossing. The detector reads an exact 0
- * of either g as the smallest positive double (neverZero), which moves no crossing (an
- * upward crossing is a change from < 0 to >= 0 either way) but keeps the functions from
- * being exactly zero: R - z is zero at a tilt's start by z(t0) = R(y(t0)), and near a
- * crossing it is resolved only to the last bit of R, so it can be 0 at a root and a hundred
- * ulps of t past it, which ARKODE's rootfinding refuses ("Root found at and very near t")
- * and, at the start, reports as an inactive root function. The protocol tells the events
+ * upward crossings, each stopping advance() at its crossing. The detector reads every g of
+ * magnitude below kEventFloor = 1e-150, exact zeros included, as +-kEventFloor with its sign
+ * (+ for a zero; awayFromZero). That moves no crossing (an upward crossing is a change from
+ * < 0 to >= 0 either way) and does two things. It keeps the functions from being exactly
+ * zero: R - z is zero at a tilt's start by z(t0) = R(y(t0)), and near a crossing it is
+ * resolved only to the last bit of R, so it can be 0 at a root and a hundred ulps of t past
+ * it, which ARKODE's rootfinding refuses ("Root found at and very near t") and, at the start,
+ * reports as an inactive root function. And it keeps ARKODE's bracketing test glo * ghi < 0
+ * from underflowing: with a zero read as the smallest denormal (as before) the product of
+ * 5e-324 and the 1e-19 of R - z's rounding noise is -0, the sign change is missed, the
+ * Illinois weight doubles without bound and the rootfinding loops forever at t = +-inf (a
+ * 1118-grain model B pile under ARKODE hung so in its 17-degree tilt). With the floor every
+ * product of two values is at least 1e-300 in magnitude.
+ * The protocol tells the events
  * of an advance() apart by those names (EventRoutes), never by the order of the functions.
  */
 #include <cstddef>
@@ -104,11 +111,14 @@ enum class TiltEvent { Onset, RoughnessMinimum, Commencement };
 /// "commencement".
 const char* eventName(TiltEvent event);
 
-/// g, or the smallest positive double where g is exactly 0 (+0 or -0).
-double neverZero(double g);
+/// Magnitude below which an event function's value is read as +-kEventFloor.
+inline constexpr double kEventFloor = 1e-150;
+
+/// g where |g| >= kEventFloor; else kEventFloor with g's sign (+ for +0 and -0). NaN stays NaN.
+double awayFromZero(double g);
 
 /**
- * The detector of a tilt: onset and roughness minimum (through neverZero), upward crossings,
+ * The detector of a tilt: onset and roughness minimum (through awayFromZero), upward crossings,
  * each stopping advance(); and commencement, upward crossings reported without stopping.
  * The functions refer to onset, filtered and commencement, which must outlive the detector.
  */

@@ -7,6 +7,7 @@
 
 #include "grainpile/integrate/arkode_integrator.hpp"
 #include "grainpile/integrate/verlet_integrator.hpp"
+#include "grainpile/protocol/events.hpp"
 #include "test_problems.hpp"
 
 using namespace grainpile;
@@ -168,4 +169,35 @@ TEST_CASE("A crossing exactly at a Verlet step end is reported once", "[integrat
   r = verlet.advance(freeFlight, s, 2.0, &events, nullptr);
   CHECK(r.events.empty());
   CHECK(s.time == 2.0);
+}
+
+TEST_CASE("A root function flat at zero amid 1e-19 rounding noise is located, not looped on",
+          "[integrate]") {
+  // g is x - 1/2 scaled to 1e-7 and rounded to steps of 1e-19: exactly 0 on a plateau a few
+  // 1e-12 wide around the crossing at t = 5/6, +-1e-19 just outside it, as the filtered
+  // roughness's R - z is near its minimum. Read through awayFromZero, as the tilt events
+  // are. With an exact zero read as the smallest denormal (the old rule) ARKODE's bracketing
+  // product glo * ghi underflowed to -0, the Illinois weight doubled without bound and the
+  // rootfinding asked for g at t = +-inf forever.
+  const Oscillators problem = testing::circularOrbit();
+  EventDetector events;
+  events.add({"noisy x rises through 1/2", +1, true, [](double, const double* y) {
+                return protocol::awayFromZero(std::round((y[0] - 0.5) * 1e12) * 1e-19);
+              }});
+  CHECK(protocol::awayFromZero(0.0) == protocol::kEventFloor);
+  CHECK(protocol::awayFromZero(-0.0) == protocol::kEventFloor);
+  CHECK(protocol::awayFromZero(-1e-200) == -protocol::kEventFloor);
+  CHECK(protocol::awayFromZero(-1e-19) == -1e-19);
+  CHECK(-1e-19 * protocol::awayFromZero(0.0) < 0.0);  // the product ARKODE tests stays signed
+  std::vector<std::unique_ptr<Integrator>> integrators;
+  integrators.push_back(std::make_unique<VerletIntegrator>(VerletParams{kVerletDt}));
+  integrators.push_back(makeArkode());
+  for (auto& integrator : integrators) {
+    INFO(integrator->describe());
+    State s = testing::circularStart();
+    const AdvanceResult r = integrator->advance(problem, s, 1.0, &events, nullptr);
+    REQUIRE(r.reason == StopReason::Event);
+    REQUIRE(r.events.size() == 1);
+    CHECK(r.events[0].time == Approx(5.0 / 6.0).margin(kVerletEventTolerance));
+  }
 }
