@@ -1,0 +1,519 @@
+#!/usr/bin/env python3
+"""The paper's pile and its timing claims (docs/validation.md, "Onset study"): which
+preparation gives the paper's avalanche angles on the paper's box, and whether the onset
+time t_aval and the roughness minimum t_W behave as the paper says.
+
+    /usr/bin/python3 validation/onset_study.py run    [--build build] [--work DIR] [--jobs 2] [STUDY ...]
+    /usr/bin/python3 validation/onset_study.py report [--build build] [--work DIR]
+
+STUDY is map (the preparation map) or epoch (the chosen preparation at EPOCH_SEEDS seeds);
+default both, in that order. `run` launches `grainpile ensemble` per point (resumable: run
+the same command again to continue); `report` reads the member runs and writes
+validation/results/onset/ (tables in Markdown and CSV, figures).
+
+Everything below is fixed before any of these runs was looked at:
+
+- The pile: the paper's 4 layers in the paper's box (pile.box_width 0: the longest layer,
+  300 sigma), rows of as many grains as fit at the size spread; each seed draws its radii
+  (uniform in r (1 +- spread)) and its lattice jitter. Spacing 1.02 and a settling drag of
+  100 1/s (the quick preset's), 0.5 s of settling, tilts of 1 degree from 8 degrees, 1 s
+  each at most (the paper: until the motion is arrested), 0.1 s after the onset.
+- The integrator: ARKODE (Dormand-Prince 4(5), rtol 1e-6), which the earlier validation
+  found to give the Verlet statistics at 1/10 of the cost (validation/README.md).
+- The map: size spreads 0 (the jittered lattice), 0.03, 0.05 and 0.08, 4 seeds each, for
+  model A (eta 0.95) and model B (e 0.75).
+- The chosen preparation, per model: of the map's spreads at which every seed slid by 35
+  degrees, the one whose mean Theta_aval is closest to the paper's angle (model A 17
+  degrees, model B 18 degrees), the smaller spread on a tie. It is run at EPOCH_SEEDS seeds (the map's 4 and more).
+- t_aval is the run's commencement time (docs/physics.md, "Events"); the paper's window
+  for it is 0.05-0.075 s.
+- t_W: the rule of analysis/roughness_minimum.hpp (the run's rule; from the Python module,
+  grainpile.prominent_minimum) on the whole tilt's record of W of Eq. 6-7 and, separately,
+  of the surface width w (roughness.csv).
+- The claim "t_W <= t_aval" is counted per seed as: the rule finds a real minimum in the
+  avalanche tilt and it lies at or before t_aval. The null is the same count on the tilt
+  before (Theta_aval - 1, the same pile one degree lower, the same tilt-step transient,
+  trend and breathing, no slide) with the same seed's t_aval as the reference time; the two
+  fractions are compared by Fisher's exact test (one-sided: more in the avalanche tilt).
+- The superposed epoch: Delta W(t) = (W(t) - W(t_aval)) / N' (per top-layer grain, in
+  sigma) against t - t_aval in [-0.15, 0.1] s, averaged over the seeds that have the
+  time, with a 95 % bootstrap band over seeds (2000 resamples, seed 1); the control is the
+  tilt before at the same times.
+"""
+import argparse
+import csv
+import json
+import math
+import random
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results" / "onset"
+
+PILE = {
+    "pile.layers": "[300,298,300,298]",
+    "pile.box_width": "0",
+    "pile.spacing_factor": "1.02",
+    "pile.max_initial_overlap": "0.05",
+    "model.settling_drag_rate": "100",
+    "protocol.settle_time": "0.5",
+    "protocol.tilt_start": "7",
+    "protocol.tilt_step": "1",
+    "protocol.tilt_max": "35",
+    "protocol.t_max": "1.0",
+    "protocol.post_onset_time": "0.1",
+    "output.snapshots": "false",
+    "integrator.method": "arkode",
+    "integrator.rtol": "1e-6",
+}
+MODELS = {
+    "B": {"model.type": "B", "model.restitution": "0.75"},
+    "A": {"model.type": "A", "model.eta": "0.95"},
+}
+PAPER_ANGLE = {"A": 17.0, "B": 18.0}
+SPREADS = ["0", "0.03", "0.05", "0.08"]
+MAP_SEEDS = 4
+EPOCH_SEEDS = 16
+JITTER = "1.5e-5"  # the quick preset's displacement amplitude [m], every spread
+EPOCH_WINDOW = (-0.15, 0.1)
+PAPER_T_AVAL = (0.05, 0.075)
+
+
+def point_settings(model, spread):
+    return {**PILE, **MODELS[model], "pile.size_spread": spread, "pile.displacement_amplitude": JITTER}
+
+
+def point_dir(work, model, spread):
+    return Path(work) / "map" / model / f"spread{spread}"
+
+
+def grainpile(build):
+    exe = Path(build) / "grainpile"
+    if not exe.is_file():
+        raise SystemExit(f"error: {exe} not found: build first (cmake --build {build})")
+    return str(exe)
+
+
+def run_point(exe, work, model, spread, seeds, jobs, log):
+    out = point_dir(work, model, spread)
+    cmd = [exe, "ensemble", "--seeds", str(seeds), "--out", str(out), "--jobs", str(jobs), "--quiet"]
+    for k, v in point_settings(model, spread).items():
+        cmd += ["--set", f"{k}={v}"]
+    start = time.time()
+    rc = subprocess.call(cmd)
+    wall = time.time() - start
+    with open(log, "a") as f:
+        f.write(f"{model} spread {spread} seeds={seeds} jobs={jobs} wall={wall:.1f}s exit={rc}\n")
+    print(f"== model {model} spread {spread}: {seeds} seeds, exit {rc}, {wall:.1f} s wall", flush=True)
+    return rc
+
+
+# ---------------------------------------------------------------------------------------
+# Reading the member runs
+
+
+def read_rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
+
+
+def number(v):
+    if v is None or v == "":
+        return None
+    x = float(v)
+    return x if math.isfinite(x) else None
+
+
+class Member:
+    def __init__(self, directory):
+        self.dir = Path(directory)
+        self.seed = int(self.dir.name.split("-")[1])
+        self.summary = json.loads((self.dir / "summary.json").read_text())
+        self.completed = self.summary.get("status") == "completed"
+        self.theta = self.summary.get("theta_aval_deg") if self.summary.get("avalanche") else None
+        self.tilts = {t["tilt_deg"]: t for t in self.summary.get("tilts", [])}
+        self.pile = self.summary.get("settled_pile", {})
+        self._roughness = None
+
+    def tilt(self, deg):
+        return self.tilts.get(deg)
+
+    def roughness(self, deg):
+        """(t, W, w) of one tilt from roughness.csv (W of Eq. 6-7, NaN before the window is
+        full; w the surface width, column top_width_m)."""
+        if self._roughness is None:
+            self._roughness = {}
+            for row in read_rows(self.dir / "roughness.csv"):
+                key = float(row["tilt_deg"])
+                self._roughness.setdefault(key, ([], [], []))
+                t, W, w = self._roughness[key]
+                t.append(float(row["time_s"]))
+                W.append(float(row["W_m"]) if row["W_m"] not in ("", "nan") else math.nan)
+                w.append(float(row["top_width_m"]))
+        return self._roughness.get(deg, ([], [], []))
+
+
+def members(directory):
+    root = Path(directory) / "members"
+    out = [Member(p.parent) for p in sorted(root.glob("*/seed-*/summary.json"))] if root.is_dir() else []
+    return sorted([m for m in out if m.completed], key=lambda m: m.seed)
+
+
+def seeds_upto(ms, n):
+    return [m for m in ms if m.seed <= n]
+
+
+def chosen_spread(work, model):
+    """The map's spread for the epoch study (the rule in the module's docstring)."""
+    best = None
+    for spread in SPREADS:
+        ms = seeds_upto(members(point_dir(work, model, spread)), MAP_SEEDS)
+        if len(ms) < MAP_SEEDS:
+            raise SystemExit(f"error: the map point model {model}, spread {spread} has {len(ms)} of "
+                             f"{MAP_SEEDS} completed members: run the map first")
+        thetas = [m.theta for m in ms]
+        if any(t is None for t in thetas):
+            continue
+        key = (abs(statistics.fmean(thetas) - PAPER_ANGLE[model]), float(spread))
+        if best is None or key < best[0]:
+            best = (key, spread)
+    if best is None:
+        raise SystemExit(f"error: model {model}: no spread of the map slid in every seed")
+    return best[1]
+
+
+# ---------------------------------------------------------------------------------------
+# Statistics
+
+
+def mean_sd(values):
+    values = [v for v in values if v is not None]
+    if not values:
+        return None, None, 0
+    return statistics.fmean(values), (statistics.stdev(values) if len(values) > 1 else 0.0), len(values)
+
+
+def fmt(m, digits=2):
+    mean, sd, n = m
+    if mean is None:
+        return "-"
+    return f"{mean:.{digits}f} ± {sd:.{digits}f} (n = {n})"
+
+
+def fisher_greater(a, n1, b, n2):
+    """One-sided Fisher exact p: P(X >= a) for X the count in group 1 under the null that
+    both groups share one rate, given the margins (a of n1 in group 1, b of n2 in group 2)."""
+    k = a + b
+    total = math.comb(n1 + n2, k)
+    return sum(math.comb(n1, x) * math.comb(n2, k - x) for x in range(a, min(n1, k) + 1)) / total
+
+
+def load_module(build):
+    sys.path.insert(0, str(Path(build) / "python"))
+    import grainpile  # noqa: E402  (the build tree's module: the run's own rule)
+    return grainpile
+
+
+def minimum(gp, t, signal):
+    pairs = [(a, b) for a, b in zip(t, signal) if not math.isnan(b)]
+    if len(pairs) < 3:
+        return None
+    r = gp.prominent_minimum([a for a, _ in pairs], [b for _, b in pairs])
+    return r if r["found"] else None
+
+
+class Seed:
+    """One seed's avalanche: Theta_aval, t_aval, t_detect, the tilt start, t_W in the
+    avalanche tilt and in the tilt before (both signals), the epoch curves."""
+
+    def __init__(self, m, gp, sigma):
+        self.m = m
+        self.theta = m.theta
+        aval = m.tilt(m.theta)
+        self.t_aval = aval["t_aval_s"]
+        self.t_detect = aval["t_detect_s"]
+        self.from_rest = aval["started_from_rest"]
+        self.start_ke = aval["start_kinetic_energy_J"]
+        self.n_top = aval["top_layer_grains"]
+        self.control = m.tilt(m.theta - 1.0)
+        self.sigma = sigma
+        self.tw = {}
+        for which, deg in (("aval", m.theta), ("control", m.theta - 1.0)):
+            t, W, w = m.roughness(deg)
+            self.tw[(which, "W")] = minimum(gp, t, W) if t else None
+            self.tw[(which, "w")] = minimum(gp, t, w) if t else None
+
+    def held(self, which, signal):
+        """A real minimum in that tilt at or before this seed's t_aval."""
+        r = self.tw[(which, signal)]
+        return r is not None and r["time"] <= self.t_aval
+
+    def epoch(self, which, signal, offsets):
+        import numpy as np
+        deg = self.theta if which == "aval" else self.theta - 1.0
+        t, W, w = self.m.roughness(deg)
+        if not t:
+            return None
+        t = np.array(t)
+        y = np.array(W) / self.n_top if signal == "W" else np.array(w)
+        y = y / self.sigma
+        ok = ~np.isnan(y)
+        t, y = t[ok], y[ok]
+        at = self.t_aval + offsets
+        out = np.interp(at, t, y, left=np.nan, right=np.nan)
+        ref = np.interp(self.t_aval, t, y, left=np.nan, right=np.nan)
+        return out - ref
+
+
+# ---------------------------------------------------------------------------------------
+# Report
+
+
+def write_md(path, lines):
+    path.write_text("\n".join(lines) + "\n")
+    print(f"wrote {path}")
+
+
+def sigma_of(m):
+    return m.summary["box_width_m"] / m.summary["box_width_sigma"]
+
+
+def report_map(work):
+    lines = ["| model | size spread | grains | top layer occupancy | packing fraction | Theta_aval [deg] per seed | mean ± sd | paper |",
+             "|---|---|---|---|---|---|---|---|"]
+    rows = []
+    for model in MODELS:
+        for spread in SPREADS:
+            ms = seeds_upto(members(point_dir(work, model, spread)), MAP_SEEDS)
+            if not ms:
+                continue
+            thetas = [m.theta for m in ms]
+            slid = [t for t in thetas if t is not None]
+            occ = mean_sd([m.pile.get("top_layer_occupancy") for m in ms])
+            phi = mean_sd([m.pile.get("packing_fraction") for m in ms])
+            grains = sorted({m.pile.get("grains") for m in ms})
+            per_seed = ", ".join("-" if t is None else f"{t:g}" for t in thetas)
+            lines.append(f"| {model} | {spread} | {'/'.join(map(str, grains))} | {occ[0]:.3f} | {phi[0]:.3f} | "
+                         f"{per_seed} | {fmt(mean_sd(slid), 1)} | {PAPER_ANGLE[model]:g} |")
+            rows.append([model, spread, len(ms), len(slid), *(f"{v:.4f}" if v is not None else "" for v in mean_sd(slid)[:2])])
+    lines.append("")
+    for model in MODELS:
+        try:
+            lines.append(f"Chosen preparation, model {model}: size spread {chosen_spread(work, model)} "
+                         f"(rule: the spread whose mean Theta_aval is closest to {PAPER_ANGLE[model]:g} degrees).")
+        except SystemExit as e:
+            lines.append(f"Chosen preparation, model {model}: none yet ({e}).")
+    return lines
+
+
+def band(curves, rng, resamples=2000):
+    """Mean over seeds and the 95 % bootstrap band, per column (NaN: seed has no value there)."""
+    import numpy as np
+    c = np.array(curves)
+    n = np.sum(~np.isnan(c), axis=0)
+    mean = np.nanmean(c, axis=0)
+    boots = []
+    for _ in range(resamples):
+        pick = c[rng.integers(0, len(c), len(c))]
+        boots.append(np.nanmean(pick, axis=0))
+    lo, hi = np.nanpercentile(np.array(boots), [2.5, 97.5], axis=0)
+    return mean, lo, hi, n
+
+
+def report_epoch(work, gp, figures):
+    import numpy as np
+    lines = []
+    all_seeds = {}
+    for model in MODELS:
+        spread = chosen_spread(work, model)
+        ms = members(point_dir(work, model, spread))
+        seeds = [Seed(m, gp, sigma_of(m)) for m in ms if m.theta is not None]
+        all_seeds[model] = (spread, ms, seeds)
+        thetas = [s.theta for s in seeds]
+        lines += [f"### Model {model}, size spread {spread}: {len(ms)} seeds, {len(seeds)} slid", "",
+                  f"- Theta_aval: {fmt(mean_sd(thetas), 2)} degrees (paper: {PAPER_ANGLE[model]:g}); "
+                  f"per seed: {', '.join(f'{t:g}' for t in thetas)}"]
+        ta = [s.t_aval for s in seeds]
+        td = [s.t_detect for s in seeds]
+        inside = sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])
+        lines.append(f"- t_aval (commencement): median {statistics.median(ta):.3f} s, range {min(ta):.3f}-{max(ta):.3f} s, "
+                     f"{inside} of {len(ta)} in the paper's 0.05-0.075 s; t_detect median {statistics.median(td):.3f} s")
+        rest = [s for s in seeds if s.from_rest]
+        if rest:
+            rt = [s.t_aval for s in rest]
+            lines.append(f"- avalanche tilts that started from rest: {len(rest)} of {len(seeds)}; their t_aval median "
+                         f"{statistics.median(rt):.3f} s ({sum(1 for t in rt if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} in 0.05-0.075 s)")
+        else:
+            lines.append(f"- avalanche tilts that started from rest: 0 of {len(seeds)} (start kinetic energies "
+                         f"{min(s.start_ke for s in seeds):.2g}-{max(s.start_ke for s in seeds):.2g} J)")
+        for signal, name in (("W", "W of Eq. 6-7"), ("w", "surface width w")):
+            found = sum(1 for s in seeds if s.tw[("aval", signal)] is not None)
+            held = sum(1 for s in seeds if s.held("aval", signal))
+            with_control = [s for s in seeds if s.control is not None]
+            c_found = sum(1 for s in with_control if s.tw[("control", signal)] is not None)
+            c_held = sum(1 for s in with_control if s.held("control", signal))
+            p = fisher_greater(held, len(seeds), c_held, len(with_control)) if with_control else float("nan")
+            times = [s.tw[("aval", signal)]["time"] for s in seeds if s.tw[("aval", signal)] is not None]
+            tw_text = (f"t_W median {statistics.median(times):.3f} s, "
+                       f"{sum(1 for t in times if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} in 0.05-0.075 s") if times else "no t_W"
+            lines.append(f"- {name}: a real minimum in {found} of {len(seeds)} avalanche tilts ({tw_text}); "
+                         f"t_W <= t_aval in {held} of {len(seeds)}; null (the tilt before, same reference time): "
+                         f"real minimum in {c_found}, t_W <= t_aval in {c_held} of {len(with_control)}; "
+                         f"Fisher one-sided p = {p:.3f}")
+        lines.append("")
+    if figures:
+        plot_epoch(all_seeds, figures)
+        plot_w_tilts(all_seeds, gp, figures)
+        plot_t_aval(all_seeds, figures)
+    return lines
+
+
+def plot_epoch(all_seeds, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    offsets = np.arange(EPOCH_WINDOW[0], EPOCH_WINDOW[1] + 1e-9, 0.00125)
+    rng = np.random.default_rng(1)
+    fig, axes = plt.subplots(2, len(all_seeds), figsize=(11, 7), squeeze=False)
+    for col, (model, (spread, ms, seeds)) in enumerate(all_seeds.items()):
+        for row, (signal, label) in enumerate((("W", r"$\Delta W / N'$ [$\sigma$] (Eq. 6-7)"),
+                                               ("w", r"$\Delta w$ [$\sigma$] (surface width)"))):
+            ax = axes[row][col]
+            for which, colour, name in (("aval", "C3", r"$\Theta_{aval}$"), ("control", "C0", r"$\Theta_{aval}-1$ (control)")):
+                curves = [c for c in (s.epoch(which, signal, offsets) for s in seeds) if c is not None]
+                if not curves:
+                    continue
+                mean, lo, hi, n = band(curves, rng)
+                ax.plot(offsets, mean, color=colour, label=f"{name}, {len(curves)} seeds")
+                ax.fill_between(offsets, lo, hi, color=colour, alpha=0.25, lw=0)
+            ax.axvline(0, color="k", lw=0.8)
+            ax.set_xlabel(r"$t - t_{aval}$ [s]")
+            ax.set_ylabel(label)
+            ax.set_title(f"model {model}, spread {spread}")
+            ax.legend(fontsize=8)
+    fig.suptitle("Superposed epoch of the roughness about the commencement t_aval (mean, 95 % bootstrap band over seeds)\n"
+                 + stamp(all_seeds), fontsize=9)
+    fig.tight_layout()
+    path = out / "epoch.png"
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}")
+
+
+def stamp(all_seeds):
+    m = next(iter(all_seeds.values()))[1][0]
+    return (f"grainpile {m.summary.get('grainpile_version')} ({m.summary.get('git_revision')}), "
+            f"validation/onset_study.py, {m.summary['config']['integrator']['method']}")
+
+
+def plot_w_tilts(all_seeds, gp, out):
+    """Fig. 2 (model A: W at 8, 14 and Theta_aval) and Fig. 3(c) (model B: Theta_aval - 1 and
+    Theta_aval), for the lowest seed of each model, t_W (the rule) and t_aval marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    for model, (spread, ms, seeds) in all_seeds.items():
+        if not seeds:
+            continue
+        s = seeds[0]
+        tilts = [8.0, 14.0, s.theta] if model == "A" else [s.theta - 1.0, s.theta]
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for deg in tilts:
+            t, W, w = s.m.roughness(deg)
+            if not t:
+                continue
+            y = [v / s.sigma for v in W]
+            line, = ax.plot(t, y, label=f"{deg:g} deg")
+            r = minimum(gp, t, W)
+            if r is not None:
+                ax.plot([r["time"]], [r["value"] / s.sigma], "o", mfc="none", color=line.get_color(), ms=9)
+            if deg == s.theta:
+                ax.axvline(s.t_aval, color=line.get_color(), ls="--", lw=1, label=r"$t_{aval}$ (commencement)")
+                ax.axvline(s.t_detect, color=line.get_color(), ls=":", lw=1, label=r"$t_{detect}$")
+        ax.set_xlim(0, 0.3)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(r"W(t) [$\sigma$] (Eq. 6-7)")
+        fig_name = "Fig. 2" if model == "A" else "Fig. 3(c)"
+        ax.set_title(f"{fig_name}: model {model}, spread {spread}, seed {s.m.seed}; open circles: t_W by the rule\n"
+                     + stamp(all_seeds), fontsize=8)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = out / f"W_tilts_model{model}.png"
+        fig.savefig(path, dpi=110)
+        print(f"wrote {path}")
+
+
+def plot_t_aval(all_seeds, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(all_seeds), figsize=(10, 3.8), squeeze=False)
+    for ax, (model, (spread, ms, seeds)) in zip(axes[0], all_seeds.items()):
+        ta = [s.t_aval for s in seeds]
+        td = [s.t_detect for s in seeds]
+        top = max(td + ta + [0.1])
+        bins = [i * top / 20 for i in range(21)]
+        ax.hist(ta, bins=bins, alpha=0.7, label=r"$t_{aval}$ (commencement)")
+        ax.hist(td, bins=bins, alpha=0.5, label=r"$t_{detect}$")
+        ax.axvspan(*PAPER_T_AVAL, color="k", alpha=0.15, label="paper: 0.05-0.075 s")
+        ax.set_xlabel("time in the avalanche tilt [s]")
+        ax.set_ylabel("seeds")
+        ax.set_title(f"model {model}, spread {spread}, {len(seeds)} seeds", fontsize=9)
+        ax.legend(fontsize=7)
+    fig.suptitle(stamp(all_seeds), fontsize=8)
+    fig.tight_layout()
+    path = out / "t_aval.png"
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}")
+
+
+def report(args, work):
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    lines = ["# Onset study (generated by validation/onset_study.py report; do not edit)", "",
+             "## The preparation map on the paper's box", ""]
+    lines += report_map(work)
+    try:
+        gp = load_module(args.build)
+        epoch = report_epoch(work, gp, RESULTS)
+        lines += ["", "## The chosen preparations: angle, onset time, roughness minimum", ""] + epoch
+    except SystemExit as e:
+        lines += ["", f"Epoch study not reported: {e}"]
+    write_md(RESULTS / "onset_study.md", lines)
+    return 0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("action", choices=["run", "report"])
+    ap.add_argument("studies", nargs="*", default=["map", "epoch"])
+    ap.add_argument("--build", default=str(HERE.parent / "build"))
+    ap.add_argument("--work", default=None, help="ensemble directories (default BUILD/onset)")
+    ap.add_argument("--jobs", type=int, default=2)
+    args = ap.parse_args()
+    work = Path(args.work or Path(args.build) / "onset")
+    if args.action == "run":
+        exe = grainpile(args.build)
+        work.mkdir(parents=True, exist_ok=True)
+        log = work / "timings.txt"
+        status = 0
+        for study in args.studies:
+            if study == "map":
+                for model in MODELS:
+                    for spread in SPREADS:
+                        status = status or run_point(exe, work, model, spread, MAP_SEEDS, args.jobs, log)
+            elif study == "epoch":
+                for model in MODELS:
+                    spread = chosen_spread(work, model)
+                    status = status or run_point(exe, work, model, spread, EPOCH_SEEDS, args.jobs, log)
+            else:
+                raise SystemExit(f"error: unknown study {study!r} (map, epoch)")
+        return status
+    return report(args, work)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
