@@ -2,9 +2,73 @@
 
 namespace grainpile::app {
 
+// The paper-* presets: the paper's pile (layers 300/298/300/298 in the paper's box of 300
+// sigma) and protocol. The disordered ones use the preparation that the preparation map on
+// that box (validation/onset_study.py, validation/results/onset/onset_study.md) found closest
+// to the paper's angles, with the integrator the map was measured with; the -lattice ones
+// are the paper read literally (the touching lattice, Verlet at the paper's step), which
+// slides at about 30 degrees.
 const std::map<std::string, std::string>& presets() {
   static const std::map<std::string, std::string> table = {
       {"paper-A", R"(
+# Model A, eta 0.95, the paper's pile with radii uniform in r (1 +- 0.03): the preparation
+# of the map closest to the paper's 17 degrees (validation/results/onset/onset_study.md).
+[model]
+type = "A"
+eta = 0.95
+settling_drag_rate = 100.0
+[pile]
+size_spread = 0.03
+spacing_factor = 1.02
+displacement_amplitude = 1.5e-5
+max_initial_overlap = 0.05
+[protocol]
+tilt_start = 7.0
+tilt_max = 35.0
+[integrator]
+method = "arkode"
+rtol = 1e-6
+)"},
+      {"paper-A-eta0.5", R"(
+# Model A with eta 0.5 on paper-A's preparation (radii uniform in r (1 +- 0.03)).
+[model]
+type = "A"
+eta = 0.5
+settling_drag_rate = 100.0
+[pile]
+size_spread = 0.03
+spacing_factor = 1.02
+displacement_amplitude = 1.5e-5
+max_initial_overlap = 0.05
+[protocol]
+tilt_start = 7.0
+tilt_max = 35.0
+[integrator]
+method = "arkode"
+rtol = 1e-6
+)"},
+      {"paper-B", R"(
+# Model B, e = 0.75, the paper's pile with radii uniform in r (1 +- 0.05): the preparation
+# of the map closest to the paper's 18 degrees (validation/results/onset/onset_study.md).
+[model]
+type = "B"
+restitution = 0.75
+settling_drag_rate = 100.0
+[pile]
+size_spread = 0.05
+spacing_factor = 1.02
+displacement_amplitude = 1.5e-5
+max_initial_overlap = 0.05
+[protocol]
+tilt_start = 7.0
+tilt_max = 35.0
+[integrator]
+method = "arkode"
+rtol = 1e-6
+)"},
+      {"paper-A-lattice", R"(
+# Model A, eta 0.95, the paper read literally: the touching lattice of equal disks, Verlet
+# at the paper's dt = 1e-7 s. Slides at about 30 degrees, not the paper's 17.
 [model]
 type = "A"
 eta = 0.95
@@ -12,15 +76,9 @@ eta = 0.95
 method = "verlet"
 dt = 1e-7
 )"},
-      {"paper-A-eta0.5", R"(
-[model]
-type = "A"
-eta = 0.5
-[integrator]
-method = "verlet"
-dt = 1e-7
-)"},
-      {"paper-B", R"(
+      {"paper-B-lattice", R"(
+# Model B, e = 0.75, the paper read literally: the touching lattice of equal disks, Verlet
+# at the paper's dt = 1e-7 s. Slides at about 30 degrees, not the paper's 18.
 [model]
 type = "B"
 restitution = 0.75
@@ -29,12 +87,15 @@ method = "verlet"
 dt = 1e-7
 )"},
       {"quick", R"(
+# A small model A pile (4 layers of 40/39 grains in a 40-sigma box) disordered as paper-A
+# (radii uniform in r (1 +- 0.03)): surface motion below the avalanche, a slide in seconds.
 [model]
 type = "A"
 eta = 0.95
 settling_drag_rate = 100.0
 [pile]
 layers = [40, 39, 40, 39]
+size_spread = 0.03
 spacing_factor = 1.02
 displacement_amplitude = 1.5e-5
 [protocol]

@@ -24,7 +24,8 @@ Everything below is fixed before any of these runs was looked at:
   model A (eta 0.95) and model B (e 0.75).
 - The chosen preparation, per model: of the map's spreads at which every seed slid by 35
   degrees, the one whose mean Theta_aval is closest to the paper's angle (model A 17
-  degrees, model B 18 degrees), the smaller spread on a tie. It is run at EPOCH_SEEDS seeds (the map's 4 and more).
+  degrees, model B 18 degrees), the smaller spread on a tie. It is run at EPOCH_SEEDS seeds (the map's 4 and more);
+  model A at eta 0.5 on model A's chosen preparation at ETA05_SEEDS seeds (WORK/eta0.5).
 - t_aval is the run's commencement time (docs/physics.md, "Events"); the paper's window
   for it is 0.05-0.075 s.
 - t_W: the rule of analysis/roughness_minimum.hpp (the run's rule; from the Python module,
@@ -78,6 +79,7 @@ PAPER_ANGLE = {"A": 17.0, "B": 18.0}
 SPREADS = ["0", "0.03", "0.05", "0.08"]
 MAP_SEEDS = 4
 EPOCH_SEEDS = 16
+ETA05_SEEDS = 8
 JITTER = "1.5e-5"  # the quick preset's displacement amplitude [m], every spread
 EPOCH_WINDOW = (-0.15, 0.1)
 PAPER_T_AVAL = (0.05, 0.075)
@@ -98,10 +100,10 @@ def grainpile(build):
     return str(exe)
 
 
-def run_point(exe, work, model, spread, seeds, jobs, log):
-    out = point_dir(work, model, spread)
+def run_point(exe, work, model, spread, seeds, jobs, log, out=None, extra=None):
+    out = out or point_dir(work, model, spread)
     cmd = [exe, "ensemble", "--seeds", str(seeds), "--out", str(out), "--jobs", str(jobs), "--quiet"]
-    for k, v in point_settings(model, spread).items():
+    for k, v in {**point_settings(model, spread), **(extra or {})}.items():
         cmd += ["--set", f"{k}={v}"]
     start = time.time()
     rc = subprocess.call(cmd)
@@ -509,6 +511,9 @@ def main():
                 for model in MODELS:
                     spread = chosen_spread(work, model)
                     status = status or run_point(exe, work, model, spread, EPOCH_SEEDS, args.jobs, log)
+                # The paper's third case, model A at eta 0.5, on model A's chosen preparation.
+                status = status or run_point(exe, work, "A", chosen_spread(work, "A"), ETA05_SEEDS, args.jobs, log,
+                                             out=Path(work) / "eta0.5", extra={"model.eta": "0.5"})
             else:
                 raise SystemExit(f"error: unknown study {study!r} (map, epoch)")
         return status

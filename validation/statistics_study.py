@@ -58,7 +58,7 @@ MODELS = {
 
 # Preparations. "literal" is the paper read literally: the touching lattice on the immobile
 # row, each seed a 1e-6 m (5e-4 sigma) random displacement of it, no settling drag.
-LITERAL = {"pile.spacing_factor": "1.0", "pile.displacement_amplitude": "1e-6",
+LITERAL = {"pile.spacing_factor": "1.0", "pile.size_spread": "0", "pile.displacement_amplitude": "1e-6",
            "model.settling_drag_rate": "0", "base.type": "row"}
 DEFAULT_V0 = 5.8e-7  # the cosine base amplitude that gives the immobile row's barrier [J]
 

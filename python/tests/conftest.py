@@ -12,10 +12,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.dirname(os.path.dirname(HERE))
 COMPARE_RUNS = os.path.join(SOURCE, "tests", "cli", "compare_runs.py")
 
-# --set overrides of the quick preset: 74 grains, one settling stage and a few short tilts
-# up to the onset.
+# --set overrides of the quick preset: 74 equal grains (no size spread), one settling stage
+# and a few short tilts up to the onset.
 SMALL = {
     "pile.layers": [20, 19, 20, 19],
+    "pile.size_spread": 0.0,
     "protocol.settle_time": 0.03,
     "protocol.tilt_start": 26.0,
     "protocol.t_max": 0.04,

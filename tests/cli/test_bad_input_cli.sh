@@ -65,9 +65,9 @@ expect_error set-key "malformed key" --set "model..eta=0.5"
 # Without gravity there is no sqrt(g sigma) to calibrate model B's dashpot at.
 expect_error zero-gravity "model.reference_speed must be > 0 m/s when model.gravity = 0" \
   --set model.type=B --set model.gravity=0
-# A trajectory grain that is not in the pile (the quick pile has 154).
-expect_error trajectory-grain "observe.trajectory: grain 154 is not in the pile (grains 0 to 153)" \
-  --set "observe.trajectory=[0, 154]"
+# A trajectory grain that is not in the pile (the quick pile has 150).
+expect_error trajectory-grain "observe.trajectory: grain 150 is not in the pile (grains 0 to 149)" \
+  --set "observe.trajectory=[0, 150]"
 fi
 
 if [ "$part" = state ] || [ "$part" = all ]; then
@@ -130,9 +130,9 @@ blowup() {
   shift 2
   local out=$work/blow-$name
   set +e
-  # box_width 20.4: the 20-grain rows at the quick preset's spacing 1.02 (the pile these
-  # blow-ups were chosen on).
-  "$bin" run --quiet --out "$out" --set "pile.layers=[20, 19, 20, 19]" --set pile.box_width=20.4 \
+  # box_width 20.4: the 20-grain rows at the quick preset's spacing 1.02, equal grains (the
+  # pile these blow-ups were chosen on).
+  "$bin" run --quiet --out "$out" --set "pile.layers=[20, 19, 20, 19]" --set pile.box_width=20.4 --set pile.size_spread=0 \
     --set protocol.settle_time=0.03 --set checkpoint.interval=0.005 "$@" > "$work/err.txt" 2>&1
   local code=$?
   set -e

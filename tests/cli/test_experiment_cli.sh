@@ -40,7 +40,7 @@ PY
 # writes the same outputs (trajectory.csv and the key itself aside).
 short=(--quiet --set protocol.settle_time=0.05 --set protocol.tilt_max=12 --set protocol.t_max=0.05)
 "$bin" run "${short[@]}" --out plain > /dev/null
-"$bin" run "${short[@]}" --set 'observe.trajectory=[0, 79, 153]' --out traced > /dev/null
+"$bin" run "${short[@]}" --set 'observe.trajectory=[0, 79, 149]' --out traced > /dev/null
 rows=$(grep -vc '^#' traced/trajectory.csv)
 [ "$rows" -gt 1000 ] || { echo "FAIL: traced/trajectory.csv has $rows lines" >&2; exit 1; }
 rm plain/trajectory.csv traced/trajectory.csv

@@ -141,7 +141,7 @@ else
 fi
 
 # --- a perfect lattice: no grain moves, no avalanche ------------------------------------------
-"$bin" run --quiet --out "$work/runL" --set pile.spacing_factor=1.0 \
+"$bin" run --quiet --out "$work/runL" --set pile.spacing_factor=1.0 --set pile.size_spread=0.0 \
   --set pile.displacement_amplitude=0.0 --set protocol.tilt_start=10.0 \
   --set protocol.tilt_max=12.0 --set protocol.t_max=0.05 \
   >"$work/runL.log"

@@ -28,11 +28,12 @@ assert s['status'] == 'completed', s['status']
 for key in ('grainpile_version', 'git_revision', 'seed', 'config', 'integrator', 'tilts', 'wall_s'):
     assert key in s, key
 assert s['config']['pile']['layers'] == [40, 39, 40, 39]
-# The box is the longest layer's 40 sigma whatever the spacing (1.02): rows of 39 and 38.
-assert s['box_width_sigma'] == 40.0 and s['layer_grains'] == [39, 38, 39, 38], (s['box_width_sigma'], s['layer_grains'])
-assert s['grains'] == 154
+# The box is the longest layer's 40 sigma whatever the spacing (1.02) and the size spread
+# (0.03): rows of floor(40 / (1.02 x 1.03)) = 38 grains and 37.
+assert s['box_width_sigma'] == 40.0 and s['layer_grains'] == [38, 37, 38, 37], (s['box_width_sigma'], s['layer_grains'])
+assert s['grains'] == 150
 p = s['settled_pile']
-assert p['grains'] == 154 and p['box_width_sigma'] == 40.0 and p['layers'] == 4, p
+assert p['grains'] == 150 and p['box_width_sigma'] == 40.0 and p['layers'] == 4, p
 assert 0.5 < p['top_layer_occupancy'] <= 1.0 and 0.75 < p['packing_fraction'] < 0.9069, p
 assert all(isinstance(t['started_from_rest'], bool) and t['start_kinetic_energy_J'] >= 0 for t in s['tilts'])
 # The onset: detected (t_detect) after its commencement (t_aval), both recorded, in tilts.csv too.
@@ -137,7 +138,7 @@ expect_error negative-dt "integrator.dt" --set integrator.dt=-1e-7
 expect_error bad-preset "unknown preset" --preset paper-C
 printf '[model]\neta = \n' > "$work/broken.toml"
 expect_error malformed "malformed TOML" "$work/broken.toml"
-expect_error overlap "overlap" --set pile.spacing_factor=1.0 --set pile.displacement_amplitude=3e-4
+expect_error overlap "overlap" --set pile.spacing_factor=1.0 --set pile.size_spread=0 --set pile.displacement_amplitude=3e-4
 
 if [ "$failures" -ne 0 ]; then
   echo "$failures check(s) failed" >&2
