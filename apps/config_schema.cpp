@@ -254,6 +254,14 @@ std::vector<KeySpec> buildSchema() {
                      std::vector<std::pair<std::string, RoughnessSignal>>{{"top_layer", RoughnessSignal::SurfaceWidth}, {"eq6", RoughnessSignal::Eq6}},
                      "signal of the t_W detector: top-layer width, or one-snapshot Eq. 6"));
   s.push_back(number("observe.filter_time", FIELD(observe.filterTime), "s", leftOpen(0, 1e4), "time constant of the filtered roughness"));
+  s.push_back(number("observe.minimum_skip_time", FIELD(observe.minimumRule.skipTime), "s", closed(0, 1e4),
+                     "t_W rule: minima before this time in the tilt are not candidates (the tilt step's transient)"));
+  s.push_back(number("observe.minimum_breathing_window", FIELD(observe.minimumRule.breathingWindow), "s",
+                     leftOpen(0, 1e4), "t_W rule: half-width of the window the breathing prominence is measured in"));
+  s.push_back(number("observe.minimum_prominence_factor", FIELD(observe.minimumRule.prominenceFactor), "",
+                     closed(1, 1e6), "t_W rule: a real minimum's prominence is at least this many times the breathing's"));
+  s.push_back(integer("observe.minimum_breathing_count", FIELD(observe.minimumRule.minBreathingMinima), integers(1, 1000),
+                      "t_W rule: other minima within the breathing window needed to judge a candidate"));
   s.push_back(number("observe.onset_distance", FIELD(observe.onsetDistance), "sigma", leftOpen(0, 1e6), "onset: downslope displacement to pass"));
   s.push_back(number("observe.onset_quantile", FIELD(observe.onsetQuantile), "", open(0, 1),
                      "onset: fraction of surface grains that must pass it (0.5: the median)"));

@@ -30,6 +30,12 @@ std::string toString(double v) {
   return out.str();
 }
 
+/// The time, prominence and breathing columns of a prominent minimum; empty when none.
+std::string minimumColumns(const analysis::ProminentMinimum& m) {
+  if (!m.found) return ",,";
+  return toString(m.time) + ',' + toString(m.prominence) + ',' + toString(m.breathing);
+}
+
 }  // namespace
 
 std::string runVersionString() { return std::string(kVersion) + " (" + kGitRevision + ")"; }
@@ -62,7 +68,8 @@ OutputSink::OutputSink(const fs::path& dir, const RunConfig& config, const model
   open(roughness_, run_files::kRoughness, "tilt_deg,time_s,W_m,top_width_m");
   open(energies_, run_files::kEnergies, "tilt_deg,time_s,kinetic_J,potential_J,filtered_roughness_m");
   open(tilts_, run_files::kTilts,
-       "tilt_deg,duration_s,arrested,onset,t_aval_s,t_detect_s,t_W_s,W_min_m,roughness_minima,n_surface,n_top,"
+       "tilt_deg,duration_s,arrested,onset,t_aval_s,t_detect_s,t_W_s,t_W_prominence_m,t_W_breathing_m,t_W_surface_s,"
+       "t_W_surface_prominence_m,t_W_surface_breathing_m,t_W_filtered_s,W_min_m,roughness_minima,n_surface,n_top,"
        "surface_rule,steps,rhs_evaluations,rejected_steps,wall_s");
   open(trajectory_, run_files::kTrajectory, "tilt_deg,time_s,grain,x_m,y_m,vx_m_s,vy_m_s");
   log_.open(dir_ / run_files::kLog, append);
@@ -154,6 +161,7 @@ void OutputSink::onTiltEnd(const protocol::TiltResult& r, const State& s) {
   tilts_ << r.tiltDeg << ',' << r.duration << ',' << int(r.arrested) << ',' << int(r.onset) << ','
          << (r.onset ? toString(r.commencementTime) : "") << ','
          << (r.onset ? toString(r.onsetTime) : "") << ','
+         << minimumColumns(r.minimumW) << ',' << minimumColumns(r.minimumSurface) << ','
          << (r.hasRoughnessMinimum ? toString(r.roughnessMinimumTime) : "") << ','
          << (r.hasRoughnessMinimum ? toString(r.roughnessMinimumValue) : "") << ',' << minima << ','
          << r.surfaceGrains << ',' << r.topLayerGrains << ','

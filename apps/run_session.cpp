@@ -279,6 +279,18 @@ void trimLogForResume(const fs::path& dir, const protocol::Checkpoint& checkpoin
 
 }  // namespace
 
+namespace {
+
+/// prefix_s, prefix_prominence_m, prefix_breathing_m of a prominent minimum (null: none found).
+void addMinimum(nlohmann::json& j, const std::string& prefix, const analysis::ProminentMinimum& m) {
+  auto value = [&](double v) { return m.found ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  j[prefix + "_s"] = value(m.time);
+  j[prefix + "_prominence_m"] = value(m.prominence);
+  j[prefix + "_breathing_m"] = value(m.breathing);
+}
+
+}  // namespace
+
 void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
   nlohmann::json tilts = nlohmann::json::array();
   for (const auto& t : result.tilts) {
@@ -296,7 +308,10 @@ void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
                         {"wall_s", t.wallSeconds}};
     j["t_aval_s"] = t.onset ? nlohmann::json(t.commencementTime) : nlohmann::json(nullptr);
     j["t_detect_s"] = t.onset ? nlohmann::json(t.onsetTime) : nlohmann::json(nullptr);
-    j["t_W_s"] = t.hasRoughnessMinimum ? nlohmann::json(t.roughnessMinimumTime) : nlohmann::json(nullptr);
+    addMinimum(j, "t_W", t.minimumW);
+    addMinimum(j, "t_W_surface", t.minimumSurface);
+    j["t_W_filtered_s"] = t.hasRoughnessMinimum ? nlohmann::json(t.roughnessMinimumTime) : nlohmann::json(nullptr);
+    j["W_min_m"] = t.hasRoughnessMinimum ? nlohmann::json(t.roughnessMinimumValue) : nlohmann::json(nullptr);
     tilts.push_back(j);
   }
   summary["settle"] = {{"duration_s", result.settle.duration},
@@ -320,8 +335,8 @@ void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
   summary["t_detect_s"] = result.avalanche && !result.tilts.empty() ? nlohmann::json(result.tilts.back().onsetTime)
                                                                     : nlohmann::json(nullptr);
   const auto& last = result.tilts.empty() ? protocol::TiltResult{} : result.tilts.back();
-  summary["t_W_at_aval_s"] = result.avalanche && last.hasRoughnessMinimum
-                                 ? nlohmann::json(last.roughnessMinimumTime) : nlohmann::json(nullptr);
+  summary["t_W_at_aval_s"] = result.avalanche && last.minimumW.found ? nlohmann::json(last.minimumW.time)
+                                                                    : nlohmann::json(nullptr);
   summary["work"] = statsJson(result.work);
   summary["wall_s"] = result.wallSeconds;
 }

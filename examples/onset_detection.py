@@ -1,7 +1,7 @@
 """Onset detection: one run of the tilt protocol in memory; for the avalanche tilt, the
 median displacement s of the surface grains (the D(s) samples) with the onset's commencement
 t_aval and its detection t_detect, and the
-filtered roughness z with its minima and t_W (the lowest), as the run's rules define them
+filtered roughness z with its minima, and W(t) of Eq. 6-7 with t_W (the minimum rule), as the run's rules define them
 (docs/physics.md "Events"). --full: the quick preset as it is."""
 import argparse
 import os
@@ -24,7 +24,7 @@ if not res["avalanche"]:
 theta, t_aval, t_detect = res["theta_aval_deg"], res["t_aval_s"], res["t_detect_s"]
 tilt = res["tilts"][-1]
 sigma = 2 * cfg["grain.radius"]
-print("onset at %g deg, t_aval = %.4g s (detected at %.4g s), t_W = %s s, minima %s"
+print("onset at %g deg, t_aval = %.4g s (detected at %.4g s), t_W = %s s, filtered minima %s"
       % (theta, t_aval, t_detect, tilt["t_W_s"], tilt["roughness_minima_s"]))
 
 d = res["displacements"]
@@ -43,8 +43,15 @@ top.legend(fontsize=8)
 bottom.plot(e["time_s"][ea], e["filtered_roughness_m"][ea] / sigma, label="filtered roughness z")
 for t in tilt["roughness_minima_s"]:
     bottom.axvline(t, color="orange", ls="--", lw=0.8)
+if tilt["t_W_filtered_s"] is not None:
+    bottom.axvline(tilt["t_W_filtered_s"], color="orange", label="lowest filtered minimum %.4g s" % tilt["t_W_filtered_s"])
+r = res["roughness"]
+ra = (r["tilt_deg"] == theta) & np.isfinite(r["W_m"])
+w_axis = bottom.twinx()
+w_axis.plot(r["time_s"][ra], r["W_m"][ra] / sigma, color="grey", lw=0.8)
+w_axis.set_ylabel("W of Eq. 6-7 / sigma (grey)")
 if tilt["t_W_s"] is not None:
-    bottom.axvline(tilt["t_W_s"], color="green", label="lowest minimum t_W = %.4g s" % tilt["t_W_s"])
+    bottom.axvline(tilt["t_W_s"], color="green", label="t_W = %.4g s (the minimum rule on W)" % tilt["t_W_s"])
 bottom.axvline(t_aval, color="red")
 bottom.axvline(t_detect, color="purple", ls="--")
 bottom.set_xlabel("time in the %g deg tilt [s]" % theta)

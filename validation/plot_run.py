@@ -11,7 +11,9 @@ Inputs (each CSV: one '#' comment line, then a header), all written by `grainpil
   roughness.csv            tilt_deg,time_s,W_m,top_width_m  (W of Eq. 6-7, NaN until the
                            window is full)
   energies.csv             ...,filtered_roughness_m  (the t_W detector's filtered signal)
-  tilts.csv                one row per tilt: t_aval_s, t_W_s, W_min_m, roughness_minima, ...
+  tilts.csv                one row per tilt: t_aval_s, t_W_s (the minimum rule on W),
+                           t_W_surface_s (on the top-layer width), t_W_filtered_s, W_min_m
+                           (the lowest filtered minimum), roughness_minima, ...
   summary.json             configuration, theta_aval_deg, t_aval_s, version
 
 Every tau drawn comes from `grainpile fit ... --method mle --json` (never refitted here).
@@ -145,6 +147,7 @@ class Run:
             minima = [fnum(x) for x in (r.get("roughness_minima") or "").split(";") if x.strip()]
             self.tilts[fnum(r["tilt_deg"])] = {
                 "t_aval": fnum(r.get("t_aval_s")), "t_W": fnum(r.get("t_W_s")),
+                "t_W_surface": fnum(r.get("t_W_surface_s")), "t_W_filtered": fnum(r.get("t_W_filtered_s")),
                 "W_min": fnum(r.get("W_min_m")), "minima": minima,
                 "onset": r.get("onset") == "1", "duration": fnum(r.get("duration_s")),
                 "n_surface": r.get("n_surface"), "n_top": r.get("n_top")}
@@ -549,8 +552,9 @@ def default_w_tilts(run):
 
 def draw_roughness(fig, run, tilts, box, letters=("a", "b"), legend_y=None):
     """Rows of panels, one row per tilt: W(t) of Eq. 6-7 and the top-layer width, with the
-    detector's filtered signal, its minima (ticks), t_W (open circle) and t_aval (vertical
-    line). One legend for the whole block, centred above it at legend_y (figure fraction).
+    detector's filtered signal, its minima (ticks) and the lowest of them (small dot), t_W on W
+    (open circle, left), the rule's minimum of the top-layer width (open diamond, right) and
+    t_aval (vertical line). One legend for the whole block, centred above it at legend_y (figure fraction).
     Returns the per-tilt record."""
     left, bottom, right, top = box
     n = max(1, len(tilts))
@@ -571,7 +575,8 @@ def draw_roughness(fig, run, tilts, box, letters=("a", "b"), legend_y=None):
         key = find_key(run.roughness, tilt)
         tkey = find_key(run.tilts, tilt)
         info = run.tilts[tkey] if tkey is not None else {}
-        rec = {"tilt_deg": tilt, "t_W_s": None, "W_min_m": None, "t_aval_s": None}
+        rec = {"tilt_deg": tilt, "t_W_s": None, "t_W_surface_s": None, "t_W_filtered_s": None,
+               "W_min_m": None, "t_aval_s": None}
         colour = colours[i]
         tag = " = Θ_aval" if run.theta_aval is not None and same(tilt, run.theta_aval) else ""
         facts = []
@@ -598,18 +603,30 @@ def draw_roughness(fig, run, tilts, box, letters=("a", "b"), legend_y=None):
                     h, = det_ax.plot(minima, np.interp(minima, tf[ok], z[ok]) * scale, "|",
                                      color="0.2", ms=9, mew=1.3)
                     handles.setdefault("minima of the signal found by the detector", h)
-            tw, wmin = info.get("t_W", math.nan), info.get("W_min", math.nan)
-            if math.isfinite(tw):
+            tf_min, wmin = info.get("t_W_filtered", math.nan), info.get("W_min", math.nan)
+            if math.isfinite(tf_min):
                 yw = wmin
                 if not math.isfinite(yw) and fkey is not None:
-                    yw = np.interp(tw, run.filtered[fkey][0], run.filtered[fkey][1])
-                h, = det_ax.plot([tw], [yw * scale], "o", mfc="none", mec="black", ms=12,
-                                 mew=1.8, clip_on=False, zorder=5)
-                handles.setdefault("t_W: the lowest minimum", h)
-                rec["t_W_s"], rec["W_min_m"] = tw, (wmin if math.isfinite(wmin) else None)
+                    yw = np.interp(tf_min, run.filtered[fkey][0], run.filtered[fkey][1])
+                h, = det_ax.plot([tf_min], [yw * scale], "o", color="0.2", ms=4, zorder=5)
+                handles.setdefault("the lowest filtered minimum (not t_W)", h)
+                rec["t_W_filtered_s"], rec["W_min_m"] = tf_min, (wmin if math.isfinite(wmin) else None)
+            tw = info.get("t_W", math.nan)
+            if math.isfinite(tw) and good.any():
+                h, = ax_w.plot([tw], [np.interp(tw, t[good], W[good]) * 1e3], "o", mfc="none", mec="black",
+                               ms=12, mew=1.8, clip_on=False, zorder=5)
+                handles.setdefault("t_W: the prominent minimum of W (docs/physics.md)", h)
+                rec["t_W_s"] = tw
                 facts.append(f"t_W = {tw:.4g} s")
             else:
-                facts.append("no minimum detected")
+                facts.append("no prominent minimum of W")
+            ts = info.get("t_W_surface", math.nan)
+            if math.isfinite(ts):
+                h, = ax_t.plot([ts], [np.interp(ts, t, top_w) * 1e6], "D", mfc="none", mec="black", ms=10,
+                               mew=1.6, clip_on=False, zorder=5)
+                handles.setdefault("the prominent minimum of the top-layer width", h)
+                rec["t_W_surface_s"] = ts
+                facts.append(f"width: {ts:.4g} s")
             ta = info.get("t_aval", math.nan)
             if tag and run.t_aval is not None:
                 ta = run.t_aval
@@ -657,7 +674,9 @@ def fig2(run, args, out, record):
         f"{run.model}; {ta}). Left: W(t) of Eq. 6-7 over the top three layers ({info_top(run)}), "
         f"10 snapshots over the window Δ, undefined until the first window is full. Right: the "
         f"instantaneous width of the top layer. The t_W detector watches {det}: ticks mark every "
-        f"minimum it found, the open circle the lowest, t_W; the red line marks t_aval at "
+        f"minimum it found, the small dot the lowest. t_W (open circle) is the minimum of W that "
+        f"stands out of the pile's breathing by the rule of docs/physics.md (Events), the open diamond "
+        f"the same rule on the top-layer width; the red line marks t_aval at "
         f"Θ_aval. The paper finds the minimum of W between 0.05 and 0.075 s at Θ_aval = 17° "
         f"with t_W ≤ t_aval.")
     if missing:

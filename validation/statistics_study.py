@@ -274,7 +274,10 @@ class Member:
         self.t_aval = self.summary.get("t_aval_s")
         tilts = self.summary.get("tilts", [])
         onset_tilt = [t for t in tilts if t.get("onset")]
-        self.t_w = onset_tilt[0].get("t_W_s") if onset_tilt else None
+        # t_W: the minimum rule on W of Eq. 6-7 (docs/physics.md, Events). Runs written before
+        # the rule was used (no t_W_filtered_s) reported the lowest filtered minimum as t_W_s,
+        # another quantity: they have no t_W here.
+        self.t_w = onset_tilt[0].get("t_W_s") if onset_tilt and "t_W_filtered_s" in onset_tilt[0] else None
         self.tilts = [t["tilt_deg"] for t in tilts]
         self._events = None
 

@@ -37,6 +37,7 @@ from ._grainpile import (  # noqa: F401  (the public names)
     keys_text,
     preset_names,
     preset_text,
+    prominent_minimum,
     read_table,
     renamed_keys,
 )
@@ -45,8 +46,8 @@ __all__ = [
     "Config", "ConfigError", "Error", "IntegrationError", "Integrator", "NumericalError", "Pile", "State",
     "System", "arkode", "arkode_tables", "build_pile", "fit_log_log", "fit_log_log_samples", "fit_paper_form",
     "fit_paper_form_samples", "fit_power_law_mle", "histogram", "integrator", "keys", "keys_text", "make_pile",
-    "preset_names", "preset_text", "read_ensemble", "read_run", "read_state_csv", "read_table", "renamed_keys",
-    "resume", "run", "run_in_memory", "verlet",
+    "preset_names", "preset_text", "prominent_minimum", "read_ensemble", "read_run", "read_state_csv", "read_table",
+    "renamed_keys", "resume", "run", "run_in_memory", "verlet",
 ]
 
 

@@ -1,6 +1,7 @@
 // The power-law estimators on arrays (include/grainpile/analysis/power_law_fit.hpp): the
 // continuous or discrete MLE with s_min by KS, bootstrap and goodness of fit; the paper's form
-// D(s) = a + b / (s - s0)^tau and the log-log slope on a histogram or on points; histograms.
+// D(s) = a + b / (s - s0)^tau and the log-log slope on a histogram or on points; histograms;
+// the roughness minimum rule (include/grainpile/analysis/roughness_minimum.hpp).
 #include <pybind11/stl.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 #include "fit_methods.hpp"
 #include "grainpile/analysis/histogram.hpp"
 #include "grainpile/analysis/power_law_fit.hpp"
+#include "grainpile/analysis/roughness_minimum.hpp"
 
 namespace grainpile::python {
 
@@ -195,6 +197,32 @@ void bindAnalysis(py::module_& m) {
       },
       py::arg("samples"), py::arg("bin_width") = py::none(), py::arg("first_edge") = py::none(),
       py::arg("bins_per_decade") = py::none(), py::arg("s_min") = py::none(), py::arg("s_max") = py::none());
+  const analysis::MinimumRule rule;
+  m.def(
+      "prominent_minimum",
+      [](const Doubles& time, const Doubles& signal, double skipTime, double breathingWindow, double prominenceFactor,
+         std::size_t minBreathingMinima) {
+        const std::vector<double> t = samplesOf(time, "time"), w = samplesOf(signal, "signal");
+        analysis::MinimumRule r;
+        r.skipTime = skipTime;
+        r.breathingWindow = breathingWindow;
+        r.prominenceFactor = prominenceFactor;
+        r.minBreathingMinima = minBreathingMinima;
+        const analysis::ProminentMinimum found = analysis::prominentMinimum(t, w, r);
+        py::dict d;
+        d["found"] = found.found;
+        d["time"] = found.time, d["value"] = found.value;
+        d["prominence"] = found.prominence, d["breathing"] = found.breathing;
+        d["candidates"] = found.candidates, d["judged"] = found.judged;
+        return d;
+      },
+      py::arg("time"), py::arg("signal"), py::arg("skip_time") = rule.skipTime,
+      py::arg("breathing_window") = rule.breathingWindow, py::arg("prominence_factor") = rule.prominenceFactor,
+      py::arg("min_breathing_minima") = rule.minBreathingMinima,
+      "the roughness minimum t_W of a signal by the run's rule (docs/physics.md, Events): the real minimum of "
+      "largest prominence after skip_time, a real one standing prominence_factor times above the median prominence "
+      "of at least min_breathing_minima other minima within +- breathing_window; NaN samples are left out. "
+      "time, value, prominence, breathing are NaN when found is False");
 }
 
 }  // namespace grainpile::python

@@ -75,3 +75,43 @@ def test_fit_errors_are_config_errors():
 def test_histogram():
     h = grainpile.histogram([0.5, 1.5, 1.6, 3.2], bin_width=1.0)
     assert h["edges"].tolist() == [0, 1, 2, 3, 4] and h["counts"].tolist() == [1, 2, 0, 1]
+
+
+def _ringing(t, amplitude):
+    """The pile's breathing: a 20 ms ringing (tests/unit/analysis/test_roughness_minimum.cpp)."""
+    return amplitude * np.sin(2 * np.pi * t / 0.02)
+
+
+def test_prominent_minimum_finds_a_dip_among_breathing_minima():
+    # The roughness grid (1.25 ms): breathing of amplitude 0.5, a dip of depth 3 at 0.055 s.
+    t = np.arange(241) * 0.00125
+    w = 10.0 + _ringing(t, 0.5) - 3.0 * np.exp(-((t - 0.055) / 0.006) ** 2)
+    m = grainpile.prominent_minimum(t, w)
+    assert m["found"]
+    assert abs(m["time"] - 0.055) <= 0.00125
+    assert m["value"] == w[np.searchsorted(t, m["time"])]
+    assert 0.5 < m["breathing"] < 1.5 and m["prominence"] >= 3 * m["breathing"]
+    assert m["candidates"] > 10 and 0 < m["judged"] <= m["candidates"]
+    # A stricter rule (the dip's prominence is about 3.5 breathings) finds none: the keywords reach the rule.
+    assert not grainpile.prominent_minimum(t, w, prominence_factor=10)["found"]
+    # The dip inside the skipped transient is not a candidate.
+    assert not grainpile.prominent_minimum(t, w, skip_time=0.07)["found"]
+
+
+def test_prominent_minimum_finds_none_in_breathing_on_a_rising_trend():
+    t = np.arange(241) * 0.00125
+    # The ringing is fast enough (0.1 x 2 pi / 20 ms > 20 per s) to make a minimum every cycle.
+    w = 10.0 + 20.0 * t + _ringing(t, 0.1)
+    m = grainpile.prominent_minimum(t, w)
+    assert not m["found"] and np.isnan(m["time"]) and np.isnan(m["prominence"])
+    assert m["candidates"] >= 12 and m["judged"] > 5  # judged, and none stood out
+    # The record's lowest value is its first sample, which is never a candidate.
+    assert np.argmin(w) == 0
+
+
+def test_prominent_minimum_refuses_bad_input():
+    t = np.arange(10) * 0.00125
+    with pytest.raises(grainpile.ConfigError, match="10 times but 9 signal values"):
+        grainpile.prominent_minimum(t, t[:9])
+    with pytest.raises(grainpile.ConfigError, match="breathing count"):
+        grainpile.prominent_minimum(t, t, min_breathing_minima=0)

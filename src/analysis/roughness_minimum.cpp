@@ -18,6 +18,7 @@ ProminentMinimum prominentMinimum(std::span<const double> time, std::span<const 
                rule.breathingWindow, "> 0 s");
   requireParam(std::isfinite(rule.prominenceFactor) && rule.prominenceFactor >= 1, "roughness minimum prominence factor",
                rule.prominenceFactor, ">= 1");
+  requireParam(rule.minBreathingMinima >= 1, "roughness minimum breathing count", double(rule.minBreathingMinima), ">= 1");
   std::vector<double> t, w;
   for (std::size_t k = 0; k < time.size(); ++k) {
     if (k > 0 && !(time[k] > time[k - 1]))

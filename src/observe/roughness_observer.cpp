@@ -70,10 +70,14 @@ void RoughnessObserver::restore(const RoughnessProgress& progress) {
   if (progress.ring.size() != ring_.size())
     throw ConfigError("roughness observer progress must hold " + std::to_string(ring_.size()) +
                       " snapshot heights (got " + std::to_string(progress.ring.size()) + ")");
+  if (progress.samples.size() != progress.stored || progress.nextIndex != progress.stored + 1)
+    throw ConfigError("roughness observer progress must hold one row per snapshot taken (" +
+                      std::to_string(progress.stored) + " snapshots, " + std::to_string(progress.samples.size()) +
+                      " rows, next index " + std::to_string(progress.nextIndex) + ")");
   grid_.setNextIndex(progress.nextIndex);
   stored_ = std::size_t(progress.stored);
   ring_ = progress.ring;
-  samples_.clear();
+  samples_ = progress.samples;
 }
 
 void RoughnessObserver::observe(const State& sampled) {

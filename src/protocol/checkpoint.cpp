@@ -71,6 +71,23 @@ class Encoder {
     u64(w.rhsEvaluations);
     u64(w.rejectedSteps);
   }
+  void minimum(const analysis::ProminentMinimum& m) {
+    boolean(m.found);
+    f64(m.time);
+    f64(m.value);
+    f64(m.prominence);
+    f64(m.breathing);
+    u64(m.candidates);
+    u64(m.judged);
+  }
+  void roughnessRows(const std::vector<observe::RoughnessSample>& rows) {
+    u64(rows.size());
+    for (const observe::RoughnessSample& row : rows) {
+      f64(row.time);
+      f64(row.roughness);
+      f64(row.surfaceWidth);
+    }
+  }
   void tilt(const TiltResult& r) {
     f64(r.tiltDeg);
     f64(r.duration);
@@ -83,6 +100,8 @@ class Encoder {
     f64(r.roughnessMinimumTime);
     f64(r.roughnessMinimumValue);
     boolean(r.hasRoughnessMinimum);
+    minimum(r.minimumW);
+    minimum(r.minimumSurface);
     u64(r.surfaceGrains);
     u64(r.topLayerGrains);
     u64(r.surfaceRule == observe::SurfaceRule::Lattice ? 0 : 1);
@@ -162,6 +181,27 @@ class Decoder {
     if (v > 1) fail("unknown surface rule");
     return v == 0 ? observe::SurfaceRule::Lattice : observe::SurfaceRule::Geometric;
   }
+  analysis::ProminentMinimum minimum() {
+    analysis::ProminentMinimum m;
+    m.found = boolean();
+    m.time = f64();
+    m.value = f64();
+    m.prominence = f64();
+    m.breathing = f64();
+    m.candidates = std::size_t(u64());
+    m.judged = std::size_t(u64());
+    return m;
+  }
+  std::vector<observe::RoughnessSample> roughnessRows() {
+    const std::size_t n = count(24, "the roughness rows");
+    std::vector<observe::RoughnessSample> rows(n);
+    for (observe::RoughnessSample& row : rows) {
+      row.time = f64();
+      row.roughness = f64();
+      row.surfaceWidth = f64();
+    }
+    return rows;
+  }
   TiltResult tilt() {
     TiltResult r;
     r.tiltDeg = f64();
@@ -175,6 +215,8 @@ class Decoder {
     r.roughnessMinimumTime = f64();
     r.roughnessMinimumValue = f64();
     r.hasRoughnessMinimum = boolean();
+    r.minimumW = minimum();
+    r.minimumSurface = minimum();
     r.surfaceGrains = std::size_t(u64());
     r.topLayerGrains = std::size_t(u64());
     r.surfaceRule = rule();
@@ -294,6 +336,7 @@ std::string encodeCheckpoint(const Checkpoint& c) {
   e.u64(tp.roughness.nextIndex);
   e.u64(tp.roughness.stored);
   e.f64s(tp.roughness.ring);
+  e.roughnessRows(tp.roughness.samples);
   e.tilt(tp.result);
   const RunResult& r = ps.result;
   e.f64(r.settle.duration);
@@ -330,7 +373,8 @@ Checkpoint decodeCheckpoint(std::string_view bytes, const std::string& expectedV
   const std::uint32_t format = readU32(bytes, 8);
   if (format != kCheckpointFormat)
     refuse("has format " + std::to_string(format) + "; this grainpile reads format " +
-           std::to_string(kCheckpointFormat));
+           std::to_string(kCheckpointFormat) +
+           (format < kCheckpointFormat ? " (an older format: start the run again with this grainpile)" : ""));
   const std::uint64_t payload = readU64(bytes, 12);
   const std::size_t available = bytes.size() - kHeaderSize - kTrailerSize;
   if (payload != available)
@@ -388,6 +432,7 @@ Checkpoint decodeCheckpoint(std::string_view bytes, const std::string& expectedV
   tp.roughness.nextIndex = d.u64();
   tp.roughness.stored = d.u64();
   tp.roughness.ring = d.f64s("the roughness ring");
+  tp.roughness.samples = d.roughnessRows();
   tp.result = d.tilt();
   RunResult& r = ps.result;
   r.settle.duration = d.f64();

@@ -76,6 +76,16 @@ void ObserveParams::validate() const {
                trajectoryInterval, "> 0 s");
   requireParam(std::isfinite(commencementSpeed) && commencementSpeed > 0 && commencementSpeed <= 1000,
                "observe.commencement_speed", commencementSpeed, "in (0, 1000] m/s");
+  requireParam(std::isfinite(minimumRule.skipTime) && minimumRule.skipTime >= 0 && minimumRule.skipTime <= 1e4,
+               "observe.minimum_skip_time", minimumRule.skipTime, "in [0, 10000] s");
+  requireParam(std::isfinite(minimumRule.breathingWindow) && minimumRule.breathingWindow > 0 &&
+                   minimumRule.breathingWindow <= 1e4,
+               "observe.minimum_breathing_window", minimumRule.breathingWindow, "in (0, 10000] s");
+  requireParam(std::isfinite(minimumRule.prominenceFactor) && minimumRule.prominenceFactor >= 1 &&
+                   minimumRule.prominenceFactor <= 1e6,
+               "observe.minimum_prominence_factor", minimumRule.prominenceFactor, "in [1, 1e6]");
+  requireParam(minimumRule.minBreathingMinima >= 1 && minimumRule.minBreathingMinima <= 1000,
+               "observe.minimum_breathing_count", double(minimumRule.minBreathingMinima), "in [1, 1000]");
 }
 
 void ProtocolParams::validate() const {
@@ -384,6 +394,7 @@ bool TiltProtocol::runTilt(ProtocolState& ps, ProtocolSink& sink) {
   } else {
     run.displacement.restore(ps.tilt.displacement);
     run.roughness.restore(ps.tilt.roughness);
+    run.deliveredRoughness = run.roughness.samples().size();  // delivered before the checkpoint
     integrator_->restore(ps.integrator, ps.state);
     run.trajectory.skipThrough(ps.state.time);  // its rows up to the checkpoint were delivered
   }
@@ -528,6 +539,15 @@ bool TiltProtocol::finishTilt(TiltRun& run, ProtocolState& ps, ProtocolSink& sin
   TiltResult& result = ps.tilt.result;
   deliverRows(run, sink);
   result.duration = ps.state.time;
+  const auto& rows = run.roughness.samples();
+  std::vector<double> times(rows.size()), eq67(rows.size()), width(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    times[k] = rows[k].time;
+    eq67[k] = rows[k].roughness;
+    width[k] = rows[k].surfaceWidth;
+  }
+  result.minimumW = analysis::prominentMinimum(times, eq67, observe_.minimumRule);
+  result.minimumSurface = analysis::prominentMinimum(times, width, observe_.minimumRule);
   sink.onDisplacements(run.tiltDeg, ps.state.time, "end", ps.tilt.sets.surface, run.displacement.current(ps.state));
   result.finalKineticEnergy = system_->kineticEnergy(ps.state.data());
   ps.state = withoutAux(ps.state);

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Reads and rewrites grainpile checkpoint files (format 2) for the CLI tests.
+"""Reads and rewrites grainpile checkpoint files (format 3; the stage is read from the payload's head, the same in every format) for the CLI tests.
 
   checkpoint_tool.py stage FILE            prints the stage: settle, between, in_tilt, finished
   checkpoint_tool.py set-version FILE V    rewrites the program version, with a valid CRC-32

@@ -84,6 +84,10 @@ struct RoughnessProgress {
   std::uint64_t nextIndex = 1;  ///< index of the next snapshot on the grid
   std::uint64_t stored = 0;     ///< snapshots taken so far
   std::vector<double> ring;     ///< K x N' heights of the snapshot ring [m]
+  /// Every row recorded so far: the tilt's roughness minimum is found on the whole record
+  /// (analysis::prominentMinimum, at the tilt's end), so a resumed tilt needs the rows
+  /// before the checkpoint too.
+  std::vector<RoughnessSample> samples;
 };
 
 /// Records W(t) and w(t) at t0 + Delta k / K, k = 1, 2, ...; never changes the simulation.
@@ -105,12 +109,14 @@ class RoughnessObserver final : public Observer {
    */
   void observe(const State& sampled) override;
 
+  /// Every row since the start (of the tilt, also across a restore).
   const std::vector<RoughnessSample>& samples() const { return samples_; }
-  /// The accumulated progress (grid position, snapshot ring), rows excluded.
-  RoughnessProgress progress() const { return {grid_.nextIndex(), stored_, ring_}; }
+  /// The accumulated progress: grid position, snapshot ring and the rows so far.
+  RoughnessProgress progress() const { return {grid_.nextIndex(), stored_, ring_, samples_}; }
   /**
    * Continues from saved progress (same sets, start state and settings). samples() starts
-   * empty. @throws ConfigError if the ring does not have K x N' entries
+   * with the saved rows. @throws ConfigError if the ring does not have K x N' entries, or
+   * it does not hold one row per snapshot taken (`stored` rows, nextIndex = stored + 1)
    */
   void restore(const RoughnessProgress& progress);
   const RoughnessSettings& settings() const { return settings_; }

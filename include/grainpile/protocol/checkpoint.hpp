@@ -3,8 +3,8 @@
  * Checkpoint files: a ProtocolState (tilt_protocol.hpp) with what an application needs to
  * continue its outputs, in a versioned binary file with a checksum.
  *
- * Layout (format 2; format 1, without the protocol's cadence counters and the integrator's
- * memory, is refused); integers are little-endian, a double is the u64 of its IEEE-754 bits
+ * Layout (format 3; older formats are refused: format 1 had no cadence counters and no
+ * integrator memory, format 2 no roughness rows and no prominent minima); integers are little-endian, a double is the u64 of its IEEE-754 bits
  * (so every value round-trips exactly):
  *   bytes 0-7     magic "GPCHKPT\n"
  *   bytes 8-11    u32 format (kCheckpointFormat)
@@ -23,7 +23,8 @@
  *     energy budget, the integrator's memory (u64 vector integers, f64 vector reals;
  *     Integrator::save, empty for ARKODE and at stage ends), the TiltProgress (State start, u64 vectors surface and top layers, u64 rule,
  *     f64 tEnd, displacement progress: u64 next index, f64 vectors lastX, lastY, path;
- *     roughness progress: u64 next index, u64 stored, f64 vector ring; TiltResult), and the
+ *     roughness progress: u64 next index, u64 stored, f64 vector ring, u64 row count then
+ *     per row f64 time, W, w; TiltResult), and the
  *     RunResult (SettleResult, vector of TiltResult, u64 avalanche, f64 tilt, f64 time,
  *     stats, f64 wall seconds)
  *   State = u64 grains, u64 aux, f64 time, f64 vector values (4 grains + aux of them);
@@ -42,7 +43,7 @@
 
 namespace grainpile::protocol {
 
-inline constexpr std::uint32_t kCheckpointFormat = 2;
+inline constexpr std::uint32_t kCheckpointFormat = 3;
 
 /// Size of an output file when the checkpoint was written.
 struct OutputFileSize {
@@ -93,7 +94,8 @@ void writeCheckpointFile(const std::filesystem::path& path, const Checkpoint& ch
 
 /// The largest checkpoint file readCheckpointFile reads: 4 GiB, a stated cap. Within the size
 /// budget (apps/config_schema.cpp, runBudget: at most 1e5 grains) a checkpoint is at most about
-/// 0.8 GB: 8 bytes x 1000 roughness snapshots x 1e5 top-layer grains for the Eq. 6-7 ring, plus
+/// 1.1 GB: 8 bytes x 1000 roughness snapshots x 1e5 top-layer grains for the Eq. 6-7 ring, 24
+/// bytes x at most 1e7 roughness rows of the tilt (0.24 GB), plus
 /// some 100 bytes per grain (docs/checkpoints.md).
 inline constexpr std::uint64_t kMaxCheckpointBytes = std::uint64_t(4) << 30;
 

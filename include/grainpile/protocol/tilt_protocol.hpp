@@ -18,10 +18,14 @@
  *   onset:  q-quantile over the surface grains of the downslope displacement x_i - x_i(t0),
  *           minus the onset distance (default: the median passes one diameter, i.e. more
  *           than half of the surface grains have moved more than sigma downslope); upward.
- *   roughness minimum: a filtered roughness z carried as an extra ODE component,
+ *   filtered roughness minima: a filtered roughness z carried as an extra ODE component,
  *           dz/dt = (R(y) - z) / tau_f, R the surface width (or the one-snapshot Eq. 6);
- *           its minima are the upward zero crossings of R(y) - z. t_W is the time of the
- *           lowest such minimum in the tilt.
+ *           its minima are the upward zero crossings of R(y) - z; the lowest is kept as
+ *           t_W,filtered.
+ * The roughness minimum t_W: at the tilt's end, analysis::prominentMinimum (the fixed
+ * prominence rule, ObserveParams::minimumRule) over the tilt's whole record of the
+ * RoughnessObserver's rows, once on W of Eq. 6-7 (t_W, the paper's) and once on the surface
+ * width w (t_W,surface).
  * The protocol changes the tilt only between calls to Integrator::advance().
  *
  * Times within a stage (the settling stage or one tilt) that the protocol acts at, each a
@@ -61,6 +65,7 @@
 #include <string>
 #include <vector>
 
+#include "grainpile/analysis/roughness_minimum.hpp"
 #include "grainpile/core/params.hpp"
 #include "grainpile/core/state.hpp"
 #include "grainpile/engine/force_engine.hpp"
@@ -112,6 +117,10 @@ struct ObserveParams {
   /// which the surface grains' onset_quantile downslope velocity rose through v_c (about
   /// 0.01 sqrt(g sigma) for the paper's grains).
   double commencementSpeed = 1.4e-3;
+  /// The rule that finds t_W in a tilt's roughness record (observe.minimum_skip_time,
+  /// observe.minimum_breathing_window, observe.minimum_prominence_factor,
+  /// observe.minimum_breathing_count).
+  analysis::MinimumRule minimumRule;
   void validate() const;
 };
 
@@ -145,9 +154,14 @@ struct TiltResult {
   double commencementTime = 0.0;
   bool commencementCrossed = false;  ///< an upward crossing located commencementTime
   std::vector<double> roughnessMinima;  ///< times of the filtered roughness minima [s]
-  double roughnessMinimumTime = 0.0;    ///< t_W: time of the lowest minimum [s] (if any)
+  double roughnessMinimumTime = 0.0;    ///< t_W,filtered: time of the lowest of them [s] (if any)
   double roughnessMinimumValue = 0.0;   ///< filtered roughness there [m]
   bool hasRoughnessMinimum = false;
+  /// t_W: the minimum rule (ObserveParams::minimumRule) on the tilt's record of W of Eq. 6-7
+  /// (the RoughnessObserver's rows, every Delta / K); found == false when it finds none.
+  analysis::ProminentMinimum minimumW;
+  /// t_W,surface: the same rule on the surface width w of the same rows.
+  analysis::ProminentMinimum minimumSurface;
   std::size_t surfaceGrains = 0, topLayerGrains = 0;
   observe::SurfaceRule surfaceRule = observe::SurfaceRule::Lattice;
   double finalKineticEnergy = 0.0;  ///< [J]

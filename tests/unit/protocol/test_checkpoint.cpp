@@ -37,6 +37,8 @@ TiltResult makeTilt(double deg) {
   t.roughnessMinimumTime = 0.02;
   t.roughnessMinimumValue = 1.5e-5;
   t.hasRoughnessMinimum = true;
+  t.minimumW = {true, 0.0725, 1.2e-3, 3.5e-7, 1.0e-7, 40, 31};
+  t.minimumSurface.candidates = 12;  // none found: NaN fields
   t.surfaceGrains = 39;
   t.topLayerGrains = 118;
   t.surfaceRule = observe::SurfaceRule::Geometric;
@@ -73,7 +75,10 @@ Checkpoint sample() {
   ps.tilt.sets.rule = observe::SurfaceRule::Geometric;
   ps.tilt.tEnd = 0.0913;
   ps.tilt.displacement = {4, {0.1, 0.2, 0.3}, {0.4, 0.5, 0.6}, {1e-6, 2e-6, 3e-6}};
-  ps.tilt.roughness = {33, 32, std::vector<double>(50, 0.75)};
+  ps.tilt.roughness = {33, 32, std::vector<double>(50, 0.75), {}};
+  for (int k = 1; k <= 32; ++k)
+    ps.tilt.roughness.samples.push_back({0.00125 * k, k < 10 ? std::numeric_limits<double>::quiet_NaN() : 1e-3 + 1e-9 * k,
+                                         2e-6 / k});
   ps.tilt.result = makeTilt(26.0);
   ps.result.settle = {0.181, true, 3.1e-10, {90500, 90501, 0}, 1.05};
   ps.result.tilts = {makeTilt(22.0), makeTilt(24.0)};
@@ -148,6 +153,15 @@ TEST_CASE("A checkpoint round-trips every field bit for bit", "[protocol]") {
   REQUIRE(p.tilt.roughness.nextIndex == 33);
   REQUIRE(p.tilt.roughness.stored == 32);
   requireSameBits(p.tilt.roughness.ring, c.protocol.tilt.roughness.ring);
+  REQUIRE(p.tilt.roughness.samples.size() == 32);
+  for (std::size_t k = 0; k < 32; ++k) {
+    const auto &a = p.tilt.roughness.samples[k], &b = c.protocol.tilt.roughness.samples[k];
+    requireSameBits({a.time, a.roughness, a.surfaceWidth}, {b.time, b.roughness, b.surfaceWidth});
+  }
+  const analysis::ProminentMinimum &w = p.tilt.result.minimumW, &surface = p.tilt.result.minimumSurface;
+  REQUIRE((w.found && w.time == 0.0725 && w.value == 1.2e-3 && w.prominence == 3.5e-7 && w.breathing == 1.0e-7));
+  REQUIRE((w.candidates == 40 && w.judged == 31));
+  REQUIRE((!surface.found && std::isnan(surface.time) && surface.candidates == 12 && surface.judged == 0));
   REQUIRE(p.tilt.result.roughnessMinima == c.protocol.tilt.result.roughnessMinima);
   REQUIRE(p.tilt.result.onset);
   REQUIRE(p.tilt.result.work.rejectedSteps == 7);
@@ -177,8 +191,11 @@ TEST_CASE("A checkpoint with a wrong checksum, a cut or another format is refuse
   }
   SECTION("another format number") {
     std::string bad = bytes;
-    bad[8] = 1;
-    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 1; this grainpile reads format 2"));
+    bad[8] = 2;  // the format before the roughness rows were kept
+    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 2; this grainpile reads format 3 (an older format: start "
+                                                 "the run again with this grainpile)"));
+    bad[8] = 4;
+    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 4; this grainpile reads format 3"));
   }
   SECTION("a configuration that does not match its hash, with a valid CRC") {
     std::string bad = bytes;

@@ -3,9 +3,11 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <string>
 #include <vector>
 
+#include "grainpile/analysis/roughness_minimum.hpp"
 #include "grainpile/engine/force_engine.hpp"
 #include "../model/model_fixtures.hpp"
 #include "grainpile/core/error.hpp"
@@ -22,6 +24,11 @@ std::string bits(double v) {
   return buf;
 }
 
+std::string bits(const analysis::ProminentMinimum& m) {
+  return std::to_string(m.found) + " " + bits(m.time) + " " + bits(m.value) + " " + bits(m.prominence) + " " +
+         bits(m.breathing) + " " + std::to_string(m.candidates) + " " + std::to_string(m.judged);
+}
+
 /// Records every row the protocol delivers, exactly, and every checkpoint with the row count
 /// at that point.
 class Recorder final : public ProtocolSink {
@@ -29,6 +36,7 @@ class Recorder final : public ProtocolSink {
   std::vector<std::string> rows;
   std::vector<std::pair<ProtocolState, std::size_t>> checkpoints;
   std::vector<CheckpointReason> reasons;
+  std::map<double, std::vector<observe::RoughnessSample>> roughness;  ///< the rows of each tilt
   long stopAfter = -1;  ///< request a stop after this many stopRequested() calls
 
   void onSettled(const SettleResult& r, const State& s) override {
@@ -53,13 +61,15 @@ class Recorder final : public ProtocolSink {
   }
   void onRoughness(double tilt, double t, double w, double top) override {
     rows.push_back("rough " + bits(tilt) + " " + bits(t) + " " + bits(w) + " " + bits(top));
+    roughness[tilt].push_back({t, w, top});
   }
   void onEnergy(double tilt, double t, double k, double u, double z) override {
     rows.push_back("energy " + bits(tilt) + " " + bits(t) + " " + bits(k) + " " + bits(u) + " " + bits(z));
   }
   void onTiltEnd(const TiltResult& r, const State& s) override {
     rows.push_back("end " + bits(r.tiltDeg) + " " + bits(r.duration) + " " + std::to_string(r.work.steps) + " " +
-                   std::to_string(r.roughnessMinima.size()) + " " + bits(s.values[2]));
+                   std::to_string(r.roughnessMinima.size()) + " " + bits(s.values[2]) + " W " + bits(r.minimumW) +
+                   " surface " + bits(r.minimumSurface));
   }
   void onCheckpoint(const ProtocolState& ps, CheckpointReason reason) override {
     checkpoints.emplace_back(ps, rows.size());
@@ -226,4 +236,89 @@ TEST_CASE("Kinetic energy beyond ten times the energy budget stops the run namin
     // The model names no integrator setting; the protocol adds the integrator's hint.
     REQUIRE_THAT(std::string(e.what()), Catch::Contains("kinetic energy") && Catch::Contains("fastest"));
   }
+}
+
+namespace {
+
+/// The minimum rule on one signal of rows: 0 W of Eq. 6-7, 1 the surface width.
+analysis::ProminentMinimum ruleOn(const std::vector<observe::RoughnessSample>& rows, int signal,
+                                  const analysis::MinimumRule& rule) {
+  std::vector<double> t, w;
+  for (const auto& row : rows) {
+    t.push_back(row.time);
+    w.push_back(signal == 0 ? row.roughness : row.surfaceWidth);
+  }
+  return analysis::prominentMinimum(t, w, rule);
+}
+
+}  // namespace
+
+TEST_CASE("t_W is the minimum rule on the tilt's roughness rows, and a resumed tilt finds the same", "[protocol]") {
+  // Tilts of 0.25 s (none ends by arrest), long enough for candidates to be judged, with a
+  // checkpoint every 10 ms.
+  Setup setup(IntegratorKind::Verlet);
+  setup.protocol.tiltStartDeg = 12.0;
+  setup.protocol.tiltMaxDeg = 20.0;
+  setup.protocol.tiltDuration = 0.25;
+  setup.protocol.minTiltDuration = 0.25;
+  setup.protocol.checkpointInterval = 0.01;
+  setup.observe.roughnessWindow = 0.0125;  // rows every 1.25 ms, as a run's
+  Recorder whole;
+  const RunResult full = setup.make().run(whole);
+  REQUIRE(full.tilts.size() == 2);
+  std::size_t found = 0;
+  for (const TiltResult& t : full.tilts) {
+    CAPTURE(t.tiltDeg);
+    const auto& rows = whole.roughness.at(t.tiltDeg);
+    REQUIRE(rows.size() == 200);  // 0.25 s / 1.25 ms
+    REQUIRE(bits(t.minimumW) == bits(ruleOn(rows, 0, setup.observe.minimumRule)));
+    REQUIRE(bits(t.minimumSurface) == bits(ruleOn(rows, 1, setup.observe.minimumRule)));
+    REQUIRE(t.minimumW.judged > 0);
+    found += t.minimumW.found + t.minimumSurface.found;
+  }
+  REQUIRE(found > 0);  // else the resume below could not tell a lost record
+  // Resume from every checkpoint inside a tilt after which the tilt's minima lie before it:
+  // only the rows kept in the checkpoint can give them.
+  std::size_t resumed = 0;
+  for (const auto& [ps, count] : whole.checkpoints) {
+    if (ps.stage != Stage::InTilt) continue;
+    const TiltResult& t = full.tilts[ps.completedTilts];
+    const double tw = std::max(t.minimumW.found ? t.minimumW.time : 0.0, t.minimumSurface.found ? t.minimumSurface.time : 0.0);
+    if (!(t.minimumW.found || t.minimumSurface.found) || ps.state.time < tw + 0.02) continue;
+    CAPTURE(ps.completedTilts, ps.state.time);
+    // the rows up to the checkpoint (the one at its time, if any, comes with the next advance)
+    REQUIRE(ps.tilt.roughness.samples.size() + 1 >= std::size_t(std::llround(ps.state.time / 0.00125)));
+    REQUIRE(ps.tilt.roughness.samples.back().time <= ps.state.time);
+    Recorder rest;
+    const RunResult again = setup.make().resume(ps, rest);
+    REQUIRE(again.tilts.size() == full.tilts.size());
+    for (std::size_t k = 0; k < full.tilts.size(); ++k) {
+      REQUIRE(bits(again.tilts[k].minimumW) == bits(full.tilts[k].minimumW));
+      REQUIRE(bits(again.tilts[k].minimumSurface) == bits(full.tilts[k].minimumSurface));
+    }
+    // and the rows after the checkpoint alone would not give them: the kept record counts
+    const auto& after = rest.roughness.at(t.tiltDeg);
+    REQUIRE(after.front().time > tw);
+    if (t.minimumW.found) REQUIRE_FALSE(ruleOn(after, 0, setup.observe.minimumRule).time == t.minimumW.time);
+    if (t.minimumSurface.found) REQUIRE_FALSE(ruleOn(after, 1, setup.observe.minimumRule).time == t.minimumSurface.time);
+    ++resumed;
+    break;  // one such resume per run is enough (each runs the rest of the protocol)
+  }
+  REQUIRE(resumed == 1);
+}
+
+TEST_CASE("The minimum rule's settings are validated with their keys", "[protocol]") {
+  ObserveParams o;
+  REQUIRE_NOTHROW(o.validate());
+  o.minimumRule.skipTime = -1;
+  REQUIRE_THROWS_WITH(o.validate(), Catch::Contains("observe.minimum_skip_time"));
+  o = {};
+  o.minimumRule.breathingWindow = 0;
+  REQUIRE_THROWS_WITH(o.validate(), Catch::Contains("observe.minimum_breathing_window"));
+  o = {};
+  o.minimumRule.prominenceFactor = 0.5;
+  REQUIRE_THROWS_WITH(o.validate(), Catch::Contains("observe.minimum_prominence_factor"));
+  o = {};
+  o.minimumRule.minBreathingMinima = 0;
+  REQUIRE_THROWS_WITH(o.validate(), Catch::Contains("observe.minimum_breathing_count"));
 }
