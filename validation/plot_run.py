@@ -619,7 +619,7 @@ def draw_roughness(fig, run, tilts, box, letters=("a", "b"), legend_y=None):
                 rec["t_W_s"] = tw
                 facts.append(f"t_W = {tw:.4g} s")
             else:
-                facts.append("no prominent minimum of W")
+                facts.append("no t_W")
             ts = info.get("t_W_surface", math.nan)
             if math.isfinite(ts):
                 h, = ax_t.plot([ts], [np.interp(ts, t, top_w) * 1e6], "D", mfc="none", mec="black", ms=10,
@@ -657,7 +657,7 @@ def draw_roughness(fig, run, tilts, box, letters=("a", "b"), legend_y=None):
         record.append(rec)
     if handles and legend_y is not None:
         fig.legend(list(handles.values()), list(handles.keys()), loc="center",
-                   bbox_to_anchor=(0.5, legend_y), ncol=min(4, len(handles)), fontsize=8,
+                   bbox_to_anchor=(0.5, legend_y), ncol=min(3, len(handles)), fontsize=8,
                    frameon=False)
     return record
 
