@@ -252,7 +252,7 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(integer("observe.roughness_snapshots", FIELD(observe.roughnessSnapshots), closed(2, 1000), "snapshots per window in Eq. 6-7"));
   s.push_back(choice("observe.roughness_signal", FIELD(observe.roughnessSignal),
                      std::vector<std::pair<std::string, RoughnessSignal>>{{"top_layer", RoughnessSignal::SurfaceWidth}, {"eq6", RoughnessSignal::Eq6}},
-                     "signal of the t_W detector: top-layer width, or one-snapshot Eq. 6"));
+                     "signal R of the filtered roughness z (its minima: roughness_minima, t_W_filtered_s): top-layer width, or one-snapshot Eq. 6"));
   s.push_back(number("observe.filter_time", FIELD(observe.filterTime), "s", leftOpen(0, 1e4), "time constant of the filtered roughness"));
   s.push_back(number("observe.minimum_skip_time", FIELD(observe.minimumRule.skipTime), "s", closed(0, 1e4),
                      "t_W rule: minima before this time in the tilt are not candidates (the tilt step's transient)"));

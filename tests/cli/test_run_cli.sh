@@ -43,6 +43,19 @@ assert (last['t_aval_s'], last['t_detect_s']) == (s['t_aval_s'], s['t_detect_s']
 assert s['config']['protocol']['arrest_speed'] == 0.0
 tilts = rows('tilts.csv')
 assert len(tilts) == len(s['tilts']) >= 1
+# t_W (the minimum rule on W), t_W_surface (on the top-layer width) and the lowest filtered
+# minimum: the same in both files (empty / null when not found); the run's t_W_at_aval_s is
+# the avalanche tilt's t_W_s.
+for row, t in zip(tilts, s['tilts']):
+    for key in ('t_W_s', 't_W_prominence_m', 't_W_breathing_m', 't_W_surface_s', 't_W_surface_prominence_m',
+                't_W_surface_breathing_m', 't_W_filtered_s', 'W_min_m'):
+        assert (row[key] == '') == (t[key] is None), (key, row[key], t[key])
+        assert row[key] == '' or math.isclose(float(row[key]), t[key], rel_tol=1e-9), (key, row[key], t[key])
+    if t['t_W_s'] is not None:
+        assert t['t_W_prominence_m'] >= 3 * t['t_W_breathing_m'] > 0 and t['t_W_s'] >= 0.02, t
+    if t['roughness_minima_s']:
+        assert t['t_W_filtered_s'] in t['roughness_minima_s']
+assert s['t_W_at_aval_s'] == last['t_W_s']
 # D(s): at every sample the counts sum to the number of surface grains.
 dsd = rows('dsd.csv')
 disp = rows('displacements.csv')

@@ -13,7 +13,9 @@
  *   dz/dt = (R(y) - z) / tau_f,
  * so z is R smoothed over tau_f. z has a minimum where dz/dt crosses zero upward, i.e. where
  * g(y) = R(y) - z crosses zero upward. R is the surface width of the surface grains or
- * Eq. 6 from one snapshot of the top three layers (observe/roughness_observer.hpp).
+ * Eq. 6 from one snapshot of the top three layers (observe/roughness_observer.hpp). Its
+ * minima are recorded (t_W_filtered_s is the lowest); t_W itself is the minimum rule on the
+ * tilt's roughness record (analysis/roughness_minimum.hpp), applied at the tilt's end.
  *
  * Both are watched as named functions of one EventDetector ("onset", "roughness_minimum"),
  * upward crossings, each stopping advance() at its crossing. The detector reads an exact 0
