@@ -277,10 +277,6 @@ void trimLogForResume(const fs::path& dir, const protocol::Checkpoint& checkpoin
   writeFileAtomically(path, [&](std::ostream& out) { out << head << kept; });
 }
 
-}  // namespace
-
-namespace {
-
 /// prefix_s, prefix_prominence_m, prefix_breathing_m of a prominent minimum (null: none found).
 void addMinimum(nlohmann::json& j, const std::string& prefix, const analysis::ProminentMinimum& m) {
   auto value = [&](double v) { return m.found ? nlohmann::json(v) : nlohmann::json(nullptr); };

@@ -49,7 +49,8 @@ struct ProminentMinimum {
  * @param time sample times [s], increasing
  * @param signal w at those times (NaN samples are left out)
  * @throws ConfigError if the spans differ in length, the times do not increase, or a rule
- *         value is out of range (skipTime >= 0, breathingWindow > 0, prominenceFactor >= 1, minBreathingMinima >= 1)
+ *         value is out of range (skipTime >= 0, breathingWindow > 0, prominenceFactor >= 1,
+ *         minBreathingMinima >= 1)
  */
 ProminentMinimum prominentMinimum(std::span<const double> time, std::span<const double> signal,
                                   const MinimumRule& rule = {});

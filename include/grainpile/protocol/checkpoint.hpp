@@ -4,8 +4,9 @@
  * continue its outputs, in a versioned binary file with a checksum.
  *
  * Layout (format 3; older formats are refused: format 1 had no cadence counters and no
- * integrator memory, format 2 no roughness rows and no prominent minima); integers are little-endian, a double is the u64 of its IEEE-754 bits
- * (so every value round-trips exactly):
+ * integrator memory, format 2 no roughness rows and no prominent minima); integers are
+ * little-endian, a double is the u64 of its IEEE-754 bits (so every value round-trips
+ * exactly):
  *   bytes 0-7     magic "GPCHKPT\n"
  *   bytes 8-11    u32 format (kCheckpointFormat)
  *   bytes 12-19   u64 payload length P
