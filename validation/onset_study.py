@@ -244,10 +244,18 @@ class Seed:
         self.control = m.tilt(m.theta - 1.0)
         self.sigma = sigma
         self.tw = {}
+        self.duration = aval["duration_s"]
         for which, deg in (("aval", m.theta), ("control", m.theta - 1.0)):
             t, W, w = m.roughness(deg)
             self.tw[(which, "W")] = minimum(gp, t, W) if t else None
             self.tw[(which, "w")] = minimum(gp, t, w) if t else None
+        # Added after the first report (a sensitivity check of the null, not part of the
+        # rules fixed before the runs): the control's record cut at the avalanche tilt's
+        # length, so that both records give the rule the same span to search.
+        t, W, w = m.roughness(m.theta - 1.0)
+        keep = [k for k, tk in enumerate(t) if tk <= self.duration]
+        self.tw[("control_cut", "W")] = minimum(gp, [t[k] for k in keep], [W[k] for k in keep]) if keep else None
+        self.tw[("control_cut", "w")] = minimum(gp, [t[k] for k in keep], [w[k] for k in keep]) if keep else None
 
     def held(self, which, signal):
         """A real minimum in that tilt at or before this seed's t_aval."""
@@ -344,6 +352,10 @@ def report_epoch(work, gp, figures):
         inside = sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])
         lines.append(f"- t_aval (commencement): median {statistics.median(ta):.3f} s, range {min(ta):.3f}-{max(ta):.3f} s, "
                      f"{inside} of {len(ta)} in the paper's 0.05-0.075 s; t_detect median {statistics.median(td):.3f} s")
+        before = [s.control for s in seeds if s.control is not None]
+        lines.append(f"- the tilt before (Theta_aval - 1): arrested in {sum(1 for c in before if c['arrested'])} of "
+                     f"{len(before)}; its final kinetic energy median {statistics.median(c['final_kinetic_energy_J'] for c in before):.2g} J "
+                     f"(range {min(c['final_kinetic_energy_J'] for c in before):.2g}-{max(c['final_kinetic_energy_J'] for c in before):.2g} J)")
         rest = [s for s in seeds if s.from_rest]
         if rest:
             rt = [s.t_aval for s in rest]
@@ -359,13 +371,18 @@ def report_epoch(work, gp, figures):
             c_found = sum(1 for s in with_control if s.tw[("control", signal)] is not None)
             c_held = sum(1 for s in with_control if s.held("control", signal))
             p = fisher_greater(held, len(seeds), c_held, len(with_control)) if with_control else float("nan")
+            cut_found = sum(1 for s in with_control if s.tw[("control_cut", signal)] is not None)
+            cut_held = sum(1 for s in with_control if s.held("control_cut", signal))
+            p_cut = fisher_greater(held, len(seeds), cut_held, len(with_control)) if with_control else float("nan")
             times = [s.tw[("aval", signal)]["time"] for s in seeds if s.tw[("aval", signal)] is not None]
             tw_text = (f"t_W median {statistics.median(times):.3f} s, "
                        f"{sum(1 for t in times if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} in 0.05-0.075 s") if times else "no t_W"
             lines.append(f"- {name}: a real minimum in {found} of {len(seeds)} avalanche tilts ({tw_text}); "
                          f"t_W <= t_aval in {held} of {len(seeds)}; null (the tilt before, same reference time): "
                          f"real minimum in {c_found}, t_W <= t_aval in {c_held} of {len(with_control)}; "
-                         f"Fisher one-sided p = {p:.3f}")
+                         f"Fisher one-sided p = {p:.3f}; sensitivity (added after the first report): the "
+                       f"control's record cut at the avalanche tilt's length: real minimum in {cut_found}, "
+                       f"t_W <= t_aval in {cut_held}, p = {p_cut:.3f}")
         lines.append("")
     if figures:
         plot_epoch(all_seeds, figures)
@@ -414,7 +431,8 @@ def stamp(all_seeds):
 
 def plot_w_tilts(all_seeds, gp, out):
     """Fig. 2 (model A: W at 8, 14 and Theta_aval) and Fig. 3(c) (model B: Theta_aval - 1 and
-    Theta_aval), for the lowest seed of each model, t_W (the rule) and t_aval marked."""
+    Theta_aval), for the lowest seed of each model, one panel a tilt (W - W at the first
+    full window, so that each tilt's own variation shows), t_W (the rule) and t_aval marked."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -423,26 +441,30 @@ def plot_w_tilts(all_seeds, gp, out):
             continue
         s = seeds[0]
         tilts = [8.0, 14.0, s.theta] if model == "A" else [s.theta - 1.0, s.theta]
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        for deg in tilts:
+        fig, axes = plt.subplots(len(tilts), 1, figsize=(7, 2.2 * len(tilts) + 1), sharex=True)
+        end = max(0.3, s.t_detect + 0.1)
+        for ax, deg in zip(axes, tilts):
             t, W, w = s.m.roughness(deg)
             if not t:
                 continue
-            y = [v / s.sigma for v in W]
-            line, = ax.plot(t, y, label=f"{deg:g} deg")
+            first = next(v for v in W if not math.isnan(v))
+            ax.plot(t, [(v - first) / s.sigma for v in W], color="C0")
             r = minimum(gp, t, W)
             if r is not None:
-                ax.plot([r["time"]], [r["value"] / s.sigma], "o", mfc="none", color=line.get_color(), ms=9)
+                ax.plot([r["time"]], [(r["value"] - first) / s.sigma], "o", mfc="none", color="C3", ms=9,
+                        label=f"t_W = {r['time']:.3f} s")
             if deg == s.theta:
-                ax.axvline(s.t_aval, color=line.get_color(), ls="--", lw=1, label=r"$t_{aval}$ (commencement)")
-                ax.axvline(s.t_detect, color=line.get_color(), ls=":", lw=1, label=r"$t_{detect}$")
-        ax.set_xlim(0, 0.3)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel(r"W(t) [$\sigma$] (Eq. 6-7)")
+                ax.axvline(s.t_aval, color="k", ls="--", lw=1, label=f"t_aval = {s.t_aval:.3f} s")
+                ax.axvline(s.t_detect, color="k", ls=":", lw=1, label=f"t_detect = {s.t_detect:.3f} s")
+            ax.set_ylabel(r"$W - W_0$ [$\sigma$]")
+            ax.set_title(f"{deg:g} degrees" + (" (Theta_aval)" if deg == s.theta else ""), fontsize=9)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=7)
+        axes[-1].set_xlim(0, end)
+        axes[-1].set_xlabel("t [s] (from the tilt step)")
         fig_name = "Fig. 2" if model == "A" else "Fig. 3(c)"
-        ax.set_title(f"{fig_name}: model {model}, spread {spread}, seed {s.m.seed}; open circles: t_W by the rule\n"
-                     + stamp(all_seeds), fontsize=8)
-        ax.legend(fontsize=8)
+        fig.suptitle(f"{fig_name}: W(t) of Eq. 6-7, model {model}, spread {spread}, seed {s.m.seed}; "
+                     f"open circle: t_W by the rule (none: no real minimum)\n" + stamp(all_seeds), fontsize=8)
         fig.tight_layout()
         path = out / f"W_tilts_model{model}.png"
         fig.savefig(path, dpi=110)
@@ -484,6 +506,20 @@ def report(args, work):
         lines += ["", "## The chosen preparations: angle, onset time, roughness minimum", ""] + epoch
     except SystemExit as e:
         lines += ["", f"Epoch study not reported: {e}"]
+    eta = members(Path(work) / "eta0.5")
+    if eta:
+        slid = [m for m in eta if m.theta is not None]
+        ta = [m.tilt(m.theta)["t_aval_s"] for m in slid]
+        lines += ["", f"## Model A at eta 0.5 (paper-A's preparation): {len(eta)} seeds, {len(slid)} slid", "",
+                  f"- Theta_aval: {fmt(mean_sd([m.theta for m in slid]), 2)} degrees (paper: 17); per seed: "
+                  f"{', '.join(f'{m.theta:g}' for m in slid)}"]
+        if ta:
+            lines.append(f"- t_aval: median {statistics.median(ta):.3f} s, range {min(ta):.3f}-{max(ta):.3f} s, "
+                         f"{sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} of {len(ta)} in 0.05-0.075 s")
+    timings = Path(work) / "timings.txt"
+    if timings.is_file():
+        lines += ["", "## Wall time of the ensembles (2 cores shared with builds and other jobs)", "", "```",
+                  timings.read_text().strip(), "```"]
     write_md(RESULTS / "onset_study.md", lines)
     return 0
 
