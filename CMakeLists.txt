@@ -47,17 +47,19 @@ if(GRAINPILE_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# Version string recorded in every output.
-execute_process(COMMAND git describe --always --dirty --tags
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE GRAINPILE_GIT_DESCRIBE
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT GRAINPILE_GIT_DESCRIBE)
-  set(GRAINPILE_GIT_DESCRIBE "unknown")
-endif()
-configure_file(cmake/version.hpp.in ${CMAKE_BINARY_DIR}/generated/grainpile/version.hpp @ONLY)
+# Version string recorded in every output: written at configure time and again at every
+# build (the revision of the tree being built; cmake/write_version.cmake).
+set(GRAINPILE_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/grainpile/version.hpp)
+set(GRAINPILE_WRITE_VERSION ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+    -DOUTPUT=${GRAINPILE_VERSION_HEADER} -DPROJECT_VERSION=${PROJECT_VERSION}
+    -P ${CMAKE_SOURCE_DIR}/cmake/write_version.cmake)
+execute_process(COMMAND ${GRAINPILE_WRITE_VERSION})
+add_custom_target(grainpile_version COMMAND ${GRAINPILE_WRITE_VERSION}
+  BYPRODUCTS ${GRAINPILE_VERSION_HEADER} COMMENT "grainpile: the git revision for the outputs")
 
 file(GLOB_RECURSE GRAINPILE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 add_library(grainpile STATIC ${GRAINPILE_SOURCES})
+add_dependencies(grainpile grainpile_version)
 target_include_directories(grainpile PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
