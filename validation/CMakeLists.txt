@@ -29,3 +29,12 @@ if(TARGET grainpile_app)
       --trials 1 --cases verlet,arkode --ensemble-trials 0 --double 1.0)
   set_tests_properties(validation_kill_trials_short PROPERTIES LABELS validation TIMEOUT 300)
 endif()
+
+# The paper's table (paper_table.py): end to end on two tiny quick ensembles (models A and B,
+# 2 seeds, Verlet) made by the test; checks that every cell has its row for each integrator,
+# with a verdict, and that the provenance and the figures are there (paper_table_check.py).
+if(TARGET grainpile_app)
+  add_test(NAME validation_paper_table
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_table_check.py $<TARGET_FILE_DIR:grainpile_app>)
+  set_tests_properties(validation_paper_table PROPERTIES LABELS validation TIMEOUT 300)
+endif()
