@@ -521,7 +521,7 @@ def stamp_text(info, case, label):
     versions = ",".join(sorted({f"{r.summary.get('grainpile_version', '?')} ({r.summary.get('git_revision', '?')})"
                                 for r in runs}))
     integ = runs[0].summary.get("integrator", "?").split(" rtol")[0]
-    return f"{SCRIPT}; grainpile {versions}; {label}: {integ}; {len(runs)} seeds"
+    return f"{SCRIPT}; grainpile {versions}; {label}: {integ}; ensemble of {len(runs)} seeds ({directory})"
 
 
 def md_cell(text):
