@@ -521,7 +521,7 @@ def stamp_text(info, case, label):
     versions = ",".join(sorted({f"{r.summary.get('grainpile_version', '?')} ({r.summary.get('git_revision', '?')})"
                                 for r in runs}))
     integ = runs[0].summary.get("integrator", "?").split(" rtol")[0]
-    return f"{SCRIPT}; grainpile {versions}; {label}: {integ}; ensemble of {len(runs)} seeds ({directory})"
+    return f"{SCRIPT}; grainpile {versions}; {label}: {integ}; ensemble of {len(runs)} seeds\n({directory})"
 
 
 def md_cell(text):
@@ -579,6 +579,7 @@ def figures(rows, info, out, runs_of):
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
     except ImportError:
         print("matplotlib not found: no figures", file=sys.stderr)
         return []
@@ -591,7 +592,7 @@ def figures(rows, info, out, runs_of):
     def save(fig, name, case, lab, caption):
         fig.text(0.01, 0.005, stamp_text(info, case, lab), fontsize=6, color="0.4")
         fig.suptitle(caption, fontsize=8)
-        fig.tight_layout(rect=(0, 0.03, 1, 0.93))
+        fig.tight_layout(rect=(0, 0.05, 1, 0.93))
         path = out / name
         fig.savefig(path, dpi=110)
         plt.close(fig)
@@ -616,7 +617,7 @@ def figures(rows, info, out, runs_of):
             if n:
                 bw = runs[0].bin_width
                 x, y = histogram(s_all, bw, n)
-                ax.step(x, y, where="mid", label=("last sample" if k is None else f"t = {k} tau0") + f" ({n} seeds)")
+                ax.plot(x, y, marker="o", ms=3, drawstyle="steps-mid", label=("last sample" if k is None else f"t = {k} tau0") + f" ({n} seeds)")
         ax.set_xlabel(unit_label)
         ax.set_ylabel("D(s) [grains per bin per seed]")
         ax.set_yscale("log")
@@ -630,17 +631,21 @@ def figures(rows, info, out, runs_of):
         bw = fig_data["bin_width"]
         x, y = histogram([v for v in fig_data["samples"] if v >= MIN_S_DEFAULT], bw, fig_data["members"])
         pf = fig_data["paper_fit"]
-        s0 = pf["details"]["s0_m"] / bw if "tau" in pf else 0.0
+        converged = "tau" in pf and pf["details"].get("converged", False)
+        s0 = pf["details"]["s0_m"] / bw if converged else 0.0
         pts = [(xi - s0, yi) for xi, yi in zip(x, y) if yi > 0 and xi - s0 > 0]
         ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o", ms=3, label=f"{row['integrator']}: D(s)")
         if "tau" in pf:
             d = pf["details"]
-            xs = [p[0] for p in pts if p[0] * bw >= 0]
+            xs = [p[0] for p in pts]
             # the fit is on the density (per metre) of the pooled samples: back to counts per bin per seed
             scale = bw / fig_data["members"]
-            ys = [(d["a"] + d["b"] / ((xi * bw) ** pf["tau"])) * scale for xi in xs]
-            ax.loglog(xs, ys, "-", label=f"paper's form: tau = {pf['tau']:.3g}")
-        ax.set_xlabel(f"s - s0 [{unit}]")
+            # x is s - s0 in bins with the converged fit's s0, else s: the curve at s - s0_fit [m]
+            xs = [xi for xi in xs if (xi + s0) * bw - d["s0_m"] > 0]
+            ys = [(d["a"] + d["b"] / (((xi + s0) * bw - d["s0_m"]) ** pf["tau"])) * scale for xi in xs]
+            ax.loglog(xs, ys, "-", label=f"paper's form: tau = {pf['tau']:.3g}" + ("" if converged else ", NOT CONVERGED"))
+        ax.set_xlabel(f"s - s0 [{unit}]" if converged else f"s [{unit}] (the paper's fit did not converge: s0 not used)")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_ylabel("D(s) [grains per bin per seed]")
         ax.legend(fontsize=6)
         ax.set_title(f"{row['cell']}\n{row['tilt']}; {row['time']}", fontsize=6)
