@@ -171,6 +171,11 @@ std::vector<KeySpec> buildSchema() {
                                     "model A: exp-6 energy scale eps (of the order of m g sigma and above: 1e-30 J is below a micron grain's, 1e9 J above a boulder's)")));
   s.push_back(onlyFor(A, number("model.alpha", FIELD(model.exp6.alpha), "", leftOpen(6, 1000),
                                     "model A: exp-6 steepness alpha (typically 10 to 100; steeper needs steps too small to run)")));
+  s.push_back(onlyFor(A, choice("model.pair_evaluation", FIELD(model.exp6.evaluation),
+                                std::vector<std::pair<std::string, PairEvaluation>>{{"table", PairEvaluation::Table},
+                                                                                    {"exact", PairEvaluation::Exact}},
+                                "model A: the exp-6 law from polynomials fitted to it at start-up (relative error below 1e-12; faster) "
+                                "or with exp() per pair; runs differ in the last bits")));
   s.push_back(onlyFor(B, number("model.normal_stiffness", FIELD(model.hertz.normalStiffness), "N/m^1.5", closed(1e-3, 1e15),
                                 "model B: Hertz k_n (glass beads of a millimetre: about 1e9; the bounds leave many decades each way)")));
   s.push_back(onlyFor(B, number("model.restitution", FIELD(model.hertz.restitution), "", leftOpen(0, 1),

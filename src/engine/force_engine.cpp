@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <string>
+#include <type_traits>
 
 #include "grainpile/core/error.hpp"
 #include "contact_lists.hpp"
@@ -14,6 +15,30 @@ namespace {
 /// A force (x, y) as one 16-byte vector (GCC vector extension): the sums onto grains move
 /// both components with one instruction. May alias double (read and written as both).
 typedef double Vec2 __attribute__((vector_size(16), __may_alias__));
+
+/// kernels::pairForces, then the pairs beyond a tabulated law's near-contact polynomial
+/// (marked NaN) recomputed from its segments, and those beyond the segments exactly, each on
+/// its own (the same bits whatever the range). True if a pair overlaps past the safe core.
+template <class Law>
+bool pairsThen(const Law& law, const kernels::LoopData& d, bool uniform, bool base) {
+  if (d.count == 0) return false;
+  const int r = kernels::pairForces(law, d, uniform, base);
+  if constexpr (std::is_same_v<Law, model::Exp6Law>) {
+    if ((r & kernels::kBelowFit) != 0) {
+      for (std::size_t p = 0; p < d.count; ++p) {
+        if (!std::isnan(d.out[2 * p])) continue;
+        kernels::LoopData one = d;
+        one.first += p;
+        one.second += p;
+        one.count = 1;
+        one.out += 2 * p;
+        if ((kernels::tablePairForces(law, one, uniform, base) & kernels::kBelowFit) != 0)
+          kernels::exactPairForces(law, one, uniform, base);
+      }
+    }
+  }
+  return (r & kernels::kOverlap) != 0;
+}
 
 }  // namespace
 
@@ -128,7 +153,7 @@ unsigned ForceEngine::pairForces(const Law& law, const double* y, std::size_t lo
   d.uniformContact = uniform ? 2 * radius[0] : 1.0;
   d.uniformMeff = uniform ? 0.5 * mass[0] : 0.0;
   d.out = w.pairForce.data() + 2 * from;
-  unsigned faults = d.count > 0 && kernels::pairForces(law, d, uniform, false) != 0 ? kPairOverlap : 0u;
+  unsigned faults = pairsThen(law, d, uniform, false) ? kPairOverlap : 0u;
   if (system_.baseType() == BaseType::ImmobileRow) {
     const std::size_t baseLo = w.baseGrain.from(lo), baseHi = w.baseGrain.from(hi);
     d.first = w.baseGrain.grain.data() + baseLo;
@@ -137,7 +162,7 @@ unsigned ForceEngine::pairForces(const Law& law, const double* y, std::size_t lo
     d.uniformContact = uniform ? radius[0] + row.radius() : 1.0;
     d.uniformMeff = uniform ? mass[0] : 0.0;
     d.out = w.baseForce.data() + 2 * baseLo;
-    if (d.count > 0 && kernels::pairForces(law, d, uniform, true) != 0) faults |= kBaseOverlap;
+    if (pairsThen(law, d, uniform, true)) faults |= kBaseOverlap;
   }
   return faults;
 }

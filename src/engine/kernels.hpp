@@ -34,13 +34,25 @@ struct LoopData {
   double* out;  ///< per pair, interleaved (x, y): force on the first grain [N]
 };
 
+/// pairForces' result bits.
+constexpr int kOverlap = 1;   ///< a pair in contact is closer than d.minFraction of contact
+constexpr int kBelowFit = 2;  ///< a pair in contact is closer than the law's table reaches
+
 /**
  * The normal force of each of the d.count pairs, grain pairs (base = false) or grain and
  * base-disk pairs (true), written per pair; zero for pairs not in contact. uniform: the pile
  * is monodisperse (d.uniformContact, d.uniformMeff hold the pairs' constants). Returns
- * nonzero if a pair in contact is closer than d.minFraction of its contact distance.
+ * kOverlap and kBelowFit bits. A tabulated Exp6Law is evaluated from its near-contact
+ * polynomial (from d^2: no square root, no division, no look-up); a pair in contact closer
+ * than that reaches gets NaN and the result kBelowFit: the caller recomputes those pairs
+ * (tablePairForces on each, then exactPairForces on those still NaN).
  */
 int pairForces(const model::Exp6Law& law, const LoopData& d, bool uniform, bool base);
 int pairForces(const model::HertzLaw& law, const LoopData& d, bool uniform, bool base);
+/// The exp-6 law evaluated exactly, table or not.
+int exactPairForces(const model::Exp6Law& law, const LoopData& d, bool uniform, bool base);
+/// A tabulated exp-6 law from its segments (the whole fitted range; pairs beyond it: NaN and
+/// kBelowFit, as above).
+int tablePairForces(const model::Exp6Law& law, const LoopData& d, bool uniform, bool base);
 
 }  // namespace grainpile::engine::kernels

@@ -3,6 +3,7 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
@@ -26,6 +27,14 @@ Exp6Law::Exp6Law(double epsilon, double alpha)
     else hi = mid;
   }
   coreFraction_ = hi;
+}
+
+Exp6Law::Exp6Law(double epsilon, double alpha, double lowestFraction) : Exp6Law(epsilon, alpha) {
+  // Just above the core the force is tiny against its two terms; there, and below 1/2,
+  // the law is evaluated exactly.
+  const double from =
+      std::max({lowestFraction, 0.5, coreFraction_ + 0.01 * (1.0 - coreFraction_)});
+  if (from < 1.0) table_ = Exp6Table(epsilon, alpha, from);
 }
 
 namespace {

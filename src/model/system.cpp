@@ -38,6 +38,8 @@ System::System(const ModelParams& params, const Pile& pile)
   }
   largestContact_ = 2 * *std::max_element(radius_.begin(), radius_.end());
   minFraction_ = std::max(1.0 - params_.maxOverlapFraction, exp6_ ? exp6_->coreFraction() : 0.0);
+  if (exp6_ && params_.exp6.evaluation == PairEvaluation::Table)
+    exp6_ = std::make_unique<Exp6Law>(params_.exp6.epsilon, params_.exp6.alpha, minFraction_);
   monodisperse_ =
       std::all_of(radius_.begin(), radius_.end(), [&](double r) { return r == radius_[0]; }) &&
       std::all_of(mass_.begin(), mass_.end(), [&](double m) { return m == mass_[0]; });

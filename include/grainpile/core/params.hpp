@@ -24,10 +24,17 @@ struct GrainParams {
   void validate() const;
 };
 
+/// How model A's pair law is evaluated (docs/physics.md "How the pair law is evaluated").
+enum class PairEvaluation {
+  Table,  ///< piecewise polynomials fitted at construction (relative error < 1e-12)
+  Exact   ///< exp() and powers per pair
+};
+
 /// Model A: truncated, shifted exp-6 pair law (docs/physics.md "Model A").
 struct Exp6Params {
   double epsilon = 2.9697e-4;  ///< eps [J]
   double alpha = 55.0;         ///< steepness, dimensionless, > 6
+  PairEvaluation evaluation = PairEvaluation::Table;
   void validate() const;
 };
 

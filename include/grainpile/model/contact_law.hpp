@@ -22,6 +22,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "grainpile/model/exp6_table.hpp"
+
 namespace grainpile::model {
 
 namespace detail {
@@ -66,18 +68,37 @@ inline double exp(double x) {
 
 class Exp6Law {
  public:
+  /// The law evaluated exactly (exp and powers, no table).
   Exp6Law(double epsilon, double alpha);
+  /// The law from its piecewise-polynomial table (exp6_table.hpp) for d / sigma from
+  /// tableFrom() to 1, exactly below: tableFrom() = max(lowestFraction, 1/2, just above the
+  /// core, x_c + (1 - x_c) / 100, where the force changes sign). Exact everywhere if no
+  /// table reaches the build tolerance (tabulated() false).
+  Exp6Law(double epsilon, double alpha, double lowestFraction);
   /// Elastic energy of a pair at distance d < sigma [J].
   double energy(double d, double sigma) const {
+    if (tabulated()) {
+      const double x = d / sigma;
+      const double s = (1.0 - x) * (1.0 + x);
+      if (s <= table_.sFit()) return table_.energyFactor(s) * s * s;
+    }
+    return exactEnergy(d, sigma);
+  }
+  double exactEnergy(double d, double sigma) const {
     const double s6 = std::pow(sigma / d, 6);
     return prefactor_ * (6.0 / alpha_ * std::exp(alpha_ * (1.0 - d / sigma)) - s6) + epsilon_;
   }
   /// Normal force magnitude (repulsive > 0) at distance d < sigma [N].
   double force(double d, double sigma, double vn, double meff) const {
+    if (tabulated()) {
+      const double x = d / sigma;
+      const double s = (1.0 - x) * (1.0 + x);
+      if (s <= table_.sFit()) return table_.forceFactor(s) * s * x / sigma;
+    }
     return force(d, 1.0 / d, sigma, 1.0 / sigma, vn, meff);
   }
-  /// The same with the reciprocals 1/d and 1/sigma supplied (no division, no library call:
-  /// the form the vectorised force loop calls).
+  /// The exact law with the reciprocals 1/d and 1/sigma supplied (no division, no library
+  /// call: the form the vectorised force loop calls when the law is not tabulated).
   double force(double d, double invD, double sigma, double invSigma, double /*vn*/,
                double /*meff*/) const {
     const double inv = sigma * invD;
@@ -87,11 +108,19 @@ class Exp6Law {
   }
   /// d_core / sigma: below it the force is attractive.
   double coreFraction() const { return coreFraction_; }
+  double epsilon() const { return epsilon_; }
+  double alpha() const { return alpha_; }
+  bool tabulated() const { return table_.valid(); }
+  /// The table (valid() false when the law is exact).
+  const Exp6Table& table() const { return table_; }
+  /// d / sigma from which the table is used (1 if it is not).
+  double tableFrom() const { return tabulated() ? table_.lowFraction() : 1.0; }
   static constexpr bool kVelocityDependent = false;
 
  private:
   double epsilon_, alpha_, prefactor_, coreFraction_;
   double force6_;  ///< 6 eps / (1 - 6/alpha) [J]
+  Exp6Table table_;
 };
 
 class HertzLaw {
