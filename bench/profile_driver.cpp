@@ -3,6 +3,7 @@
  * (valgrind --tool=callgrind, perf) where a time-based benchmark loop does not fit.
  *
  *   grainpile_profile force  A|B paper|wide COUNT          COUNT force evaluations
+ *     (A-exact for A: model A with model.pair_evaluation = "exact", on the same pile)
  *   grainpile_profile verlet A|B paper|wide COUNT [THREADS] COUNT Verlet steps, dt 1e-7 s;
  *                                                          with THREADS (1 or 2): the pile
  *                                                          numbered along x, integrator.threads
@@ -58,16 +59,17 @@ __attribute__((noinline)) Work profiledWork(const std::string& what, engine::For
 
 int main(int argc, char** argv) {
   if (argc < 5) {
-    std::fprintf(stderr, "usage: %s force|verlet|arkode A|B paper|wide AMOUNT [TABLE [stock] | THREADS]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s force|verlet|arkode A|A-exact|B paper|wide AMOUNT [TABLE [stock] | THREADS]\n", argv[0]);
     return 2;
   }
   const std::string what = argv[1];
-  const ModelType type = std::strcmp(argv[2], "A") == 0 ? ModelType::A : ModelType::B;
+  const ModelType type = argv[2][0] == 'A' ? ModelType::A : ModelType::B;
   const bench::PileSize size = std::strcmp(argv[3], "wide") == 0 ? bench::PileSize::Wide
                                                                  : bench::PileSize::Paper;
   const double amount = std::atof(argv[4]);
   const int threads = what == "verlet" && argc > 5 ? std::atoi(argv[5]) : 0;
-  const auto& sp = threads > 0 ? bench::settledPileAlongX(type, size) : bench::settledPile(type, size);
+  bench::SettledPile sp = threads > 0 ? bench::settledPileAlongX(type, size) : bench::settledPile(type, size);
+  if (std::strcmp(argv[2], "A-exact") == 0) sp.params.exp6.evaluation = PairEvaluation::Exact;
   auto sys = bench::makeSystem(sp);
   engine::ForceEngine eng(*sys);
   State s = sp.settled;

@@ -85,13 +85,12 @@ template <bool Damped, bool Uniform, bool Base, class Force>
       const double inv2 = Uniform ? uniformInv2 : invContact * invContact;
       const double min2 = Uniform ? uniformMin2 : minFraction2 * (contact * contact);
       const double s = 1.0 - d2 * inv2;
-      const double f = local.fOverD(s, inv2);
       const bool below = s > local.sFit;
-      bad |= (int(touching) & int(d2 < min2)) | ((int(touching) & int(below)) << 1);
       // A pair beyond the fit is marked NaN, for the caller to recompute.
-      const double fx = below ? kNaN : f * dx, fy = below ? kNaN : f * dy;
-      out[2 * p] = touching ? fx : 0.0;
-      out[2 * p + 1] = touching ? fy : 0.0;
+      const double f = below ? kNaN : local.fOverD(s, inv2);
+      bad |= (int(touching) & int(d2 < min2)) | ((int(touching) & int(below)) << 1);
+      out[2 * p] = touching ? f * dx : 0.0;
+      out[2 * p + 1] = touching ? f * dy : 0.0;
     } else {
       const double dist = std::sqrt(d2);
       const double invD = 1.0 / dist;
