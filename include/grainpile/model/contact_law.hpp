@@ -11,7 +11,9 @@
  *   V(d) = eps/(1 - 6/alpha) [ (6/alpha) exp(alpha (1 - d/sigma)) - (sigma/d)^6 ] + eps
  *   F(d) = -dV/dd = eps/(1 - 6/alpha) [ (6/sigma) exp(alpha (1 - d/sigma)) - 6 sigma^6/d^7 ]
  * V(sigma) = F(sigma) = 0. F turns negative (attractive) below the core distance
- * d_core = x_c sigma, x_c the root of alpha (1 - x) = -7 ln x: a blow-up.
+ * d_core = x_c sigma, x_c the root of alpha (1 - x) = -7 ln x: a blow-up. Evaluated exactly or
+ * from polynomials fitted to it (Exp6Table, exp6_table.hpp; docs/physics.md "How the pair
+ * law is evaluated").
  *
  * Model B (HertzLaw), for delta > 0:
  *   F = max(0, k_n delta^{3/2} - c v_n),   V_elastic = (2/5) k_n delta^{5/2}
