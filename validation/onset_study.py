@@ -73,7 +73,9 @@ PILE = {
 }
 MODELS = {
     "B": {"model.type": "B", "model.restitution": "0.75"},
-    "A": {"model.type": "A", "model.eta": "0.95"},
+    # the exact exp-6 law, as these runs were measured (before the fitted polynomials became
+    # the default: same law to 1e-13, other last bits)
+    "A": {"model.type": "A", "model.eta": "0.95", "model.pair_evaluation": "exact"},
 }
 PAPER_ANGLE = {"A": 17.0, "B": 18.0}
 SPREADS = ["0", "0.03", "0.05", "0.08"]
