@@ -153,6 +153,15 @@ class Run:
             (1.6 if cfg.get("model", {}).get("type", "A") == "A" else 2.0) * self.radius
         self.theta = member.theta
         self.aval = self.summary["tilts"][-1] if self.theta is not None else None
+        if self.aval is not None and "t_W_filtered_s" not in self.aval:
+            # A run written before t_W had its rule: its t_W_s is the lowest filtered minimum,
+            # not t_W. Apply the rule (the run's own since, from the Python module) to its
+            # roughness.csv; without the module t_W is left out.
+            r = None
+            if RULE is not None:
+                t, W, _ = member.roughness(self.theta)
+                r = onset_study.minimum(RULE, t, W) if t else None
+            self.aval = dict(self.aval, t_W_s=r["time"] if r else None)
         self._grid = None
         self._end = None
 
@@ -725,7 +734,16 @@ def parse_ensembles(specs, work):
     return ensembles
 
 
+RULE = None  # the Python module's prominent_minimum, for runs older than the t_W rule
+
+
 def report(args):
+    global RULE
+    try:
+        RULE = onset_study.load_module(args.build)
+    except ImportError as e:
+        print(f"note: no grainpile Python module in {args.build} ({e}): t_W of runs older than its rule left out",
+              file=sys.stderr)
     fitter = Fitter(grainpile_exe(args.build))
     ensembles = parse_ensembles(args.ensemble, args.work)
     rows, info = table_rows(ensembles, fitter)
