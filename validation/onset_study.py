@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The paper's pile and its timing claims (docs/validation.md, "Onset study"): which
+"""The paper's pile and its timing claims (validation/README.md, of that name): which
 preparation gives the paper's avalanche angles on the paper's box, and whether the onset
 time t_aval and the roughness minimum t_W behave as the paper says.
 
