@@ -1,5 +1,7 @@
 #include "config_presets.hpp"
 
+#include <string>
+
 namespace grainpile::app {
 
 // The paper-* presets: the paper's pile (layers 300/298/300/298 in the paper's box of 300
@@ -8,64 +10,40 @@ namespace grainpile::app {
 // to the paper's angles, with the integrator the map was measured with; the -lattice ones
 // are the paper read literally (the touching lattice, Verlet at the paper's step), which
 // slides at about 30 degrees.
+namespace {
+
+/// The paper's pile, disordered by a size spread (the map's preparation), and the protocol
+/// and integrator the map was measured with: the [pile], [protocol] and [integrator] tables
+/// of the disordered paper-* presets. modelTable: their [model] table.
+std::string disorderedPaperPile(const std::string& comment, const std::string& modelTable, const std::string& spread) {
+  return comment + modelTable + "settling_drag_rate = 100.0\n[pile]\nsize_spread = " + spread + R"(
+spacing_factor = 1.02
+displacement_amplitude = 1.5e-5
+max_initial_overlap = 0.05
+[protocol]
+tilt_start = 7.0
+tilt_max = 35.0
+[integrator]
+method = "arkode"
+rtol = 1e-6
+)";
+}
+
+}  // namespace
+
 const std::map<std::string, std::string>& presets() {
   static const std::map<std::string, std::string> table = {
-      {"paper-A", R"(
+      {"paper-A", disorderedPaperPile(R"(
 # Model A, eta 0.95, the paper's pile with radii uniform in r (1 +- 0.03): the preparation
 # of the map closest to the paper's 17 degrees (validation/results/onset/onset_study.md).
-[model]
-type = "A"
-eta = 0.95
-settling_drag_rate = 100.0
-[pile]
-size_spread = 0.03
-spacing_factor = 1.02
-displacement_amplitude = 1.5e-5
-max_initial_overlap = 0.05
-[protocol]
-tilt_start = 7.0
-tilt_max = 35.0
-[integrator]
-method = "arkode"
-rtol = 1e-6
-)"},
-      {"paper-A-eta0.5", R"(
+)", "[model]\ntype = \"A\"\neta = 0.95\n", "0.03")},
+      {"paper-A-eta0.5", disorderedPaperPile(R"(
 # Model A with eta 0.5 on paper-A's preparation (radii uniform in r (1 +- 0.03)).
-[model]
-type = "A"
-eta = 0.5
-settling_drag_rate = 100.0
-[pile]
-size_spread = 0.03
-spacing_factor = 1.02
-displacement_amplitude = 1.5e-5
-max_initial_overlap = 0.05
-[protocol]
-tilt_start = 7.0
-tilt_max = 35.0
-[integrator]
-method = "arkode"
-rtol = 1e-6
-)"},
-      {"paper-B", R"(
+)", "[model]\ntype = \"A\"\neta = 0.5\n", "0.03")},
+      {"paper-B", disorderedPaperPile(R"(
 # Model B, e = 0.75, the paper's pile with radii uniform in r (1 +- 0.05): the preparation
 # of the map closest to the paper's 18 degrees (validation/results/onset/onset_study.md).
-[model]
-type = "B"
-restitution = 0.75
-settling_drag_rate = 100.0
-[pile]
-size_spread = 0.05
-spacing_factor = 1.02
-displacement_amplitude = 1.5e-5
-max_initial_overlap = 0.05
-[protocol]
-tilt_start = 7.0
-tilt_max = 35.0
-[integrator]
-method = "arkode"
-rtol = 1e-6
-)"},
+)", "[model]\ntype = \"B\"\nrestitution = 0.75\n", "0.05")},
       {"paper-A-lattice", R"(
 # Model A, eta 0.95, the paper read literally: the touching lattice of equal disks, Verlet
 # at the paper's dt = 1e-7 s. Slides at about 30 degrees, not the paper's 17.
