@@ -6,8 +6,9 @@ time t_aval and the roughness minimum t_W behave as the paper says.
     /usr/bin/python3 validation/onset_study.py run    [--build build] [--work DIR] [--jobs 2] [STUDY ...]
     /usr/bin/python3 validation/onset_study.py report [--build build] [--work DIR]
 
-STUDY is map (the preparation map) or epoch (the chosen preparation at EPOCH_SEEDS seeds);
-default both, in that order. `run` launches `grainpile ensemble` per point (resumable: run
+STUDY is map (the preparation map), epoch (the chosen preparation at EPOCH_SEEDS seeds) or
+verlet (the chosen preparations with Verlet, dt = 2e-6 s, VERLET_SEEDS seeds, for the paper's
+table); default map and epoch, in that order. `run` launches `grainpile ensemble` per point (resumable: run
 the same command again to continue); `report` reads the member runs and writes
 validation/results/onset/ (tables in Markdown and CSV, figures).
 
@@ -82,6 +83,8 @@ SPREADS = ["0", "0.03", "0.05", "0.08"]
 MAP_SEEDS = 4
 EPOCH_SEEDS = 16
 ETA05_SEEDS = 8
+VERLET_SEEDS = 8
+VERLET = {"integrator.method": "verlet", "integrator.dt": "2e-6"}
 JITTER = "1.5e-5"  # the quick preset's displacement amplitude [m], every spread
 EPOCH_WINDOW = (-0.15, 0.1)
 PAPER_T_AVAL = (0.05, 0.075)
@@ -105,7 +108,10 @@ def grainpile(build):
 def run_point(exe, work, model, spread, seeds, jobs, log, out=None, extra=None):
     out = out or point_dir(work, model, spread)
     cmd = [exe, "ensemble", "--seeds", str(seeds), "--out", str(out), "--jobs", str(jobs), "--quiet"]
-    for k, v in {**point_settings(model, spread), **(extra or {})}.items():
+    settings = {**point_settings(model, spread), **(extra or {})}
+    if settings["integrator.method"] == "verlet":
+        settings.pop("integrator.rtol")
+    for k, v in settings.items():
         cmd += ["--set", f"{k}={v}"]
     start = time.time()
     rc = subprocess.call(cmd)
@@ -518,6 +524,25 @@ def report(args, work):
         if ta:
             lines.append(f"- t_aval: median {statistics.median(ta):.3f} s, range {min(ta):.3f}-{max(ta):.3f} s, "
                          f"{sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} of {len(ta)} in 0.05-0.075 s")
+    cmp = []
+    for model in MODELS:
+        verlet = members(Path(work) / "verlet" / model)
+        if not verlet:
+            continue
+        try:
+            arkode = seeds_upto(members(point_dir(work, model, chosen_spread(work, model))), VERLET_SEEDS)
+        except SystemExit:
+            continue
+        for name, ms in (("ARKODE rtol 1e-6", arkode), ("Verlet dt 2e-6 s", verlet)):
+            slid = [m for m in ms if m.theta is not None]
+            ta = [m.tilt(m.theta)["t_aval_s"] for m in slid]
+            cmp.append(f"| {model} | {name} | {len(ms)} | {fmt(mean_sd([m.theta for m in slid]), 2)} | "
+                       f"{statistics.median(ta):.3f} ({min(ta):.3f}-{max(ta):.3f}) | "
+                       f"{statistics.median(m.summary['wall_s'] for m in ms):.0f} |")
+    if cmp:
+        lines += ["", "## Verlet against ARKODE on the chosen preparations (seeds 1-8)", "",
+                  "| model | integrator | seeds | Theta_aval [deg] | t_aval median (range) [s] | wall per member, median [s] |",
+                  "|---|---|---|---|---|---|"] + cmp
     timings = Path(work) / "timings.txt"
     if timings.is_file():
         lines += ["", "## Wall time of the ensembles (2 cores shared with builds and other jobs)", "", "```",
@@ -552,8 +577,15 @@ def main():
                 # The paper's third case, model A at eta 0.5, on model A's chosen preparation.
                 status = status or run_point(exe, work, "A", chosen_spread(work, "A"), ETA05_SEEDS, args.jobs, log,
                                              out=Path(work) / "eta0.5", extra={"model.eta": "0.5"})
+            elif study == "verlet":
+                # The chosen preparations again with Verlet at the statistics study's step
+                # (dt = 2e-6 s, which gave the statistics of 1e-7 s there), for the table's
+                # Verlet rows.
+                for model in MODELS:
+                    status = status or run_point(exe, work, model, chosen_spread(work, model), VERLET_SEEDS,
+                                                 args.jobs, log, out=Path(work) / "verlet" / model, extra=VERLET)
             else:
-                raise SystemExit(f"error: unknown study {study!r} (map, epoch)")
+                raise SystemExit(f"error: unknown study {study!r} (map, epoch, verlet)")
         return status
     return report(args, work)
 

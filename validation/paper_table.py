@@ -731,6 +731,9 @@ def parse_ensembles(specs, work):
             ensembles[case] = {"arkode": None}
             MISSING[(case, "arkode")] = f"no arkode ensemble yet ({str(e).removeprefix('error: ')})"
     ensembles["A0.5"] = {"arkode": str(work / "eta0.5")}
+    for case, model in (("A0.95", "A"), ("B", "B")):  # onset_study.py run verlet
+        if (work / "verlet" / model / "members").is_dir():
+            ensembles[case]["verlet"] = str(work / "verlet" / model)
     return ensembles
 
 
