@@ -55,6 +55,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "onset"
+sys.path.insert(0, str(HERE))
+from statistics_study import grainpile  # noqa: E402  (the build's grainpile command, checked)
 
 PILE = {
     "pile.layers": "[300,298,300,298]",
@@ -96,13 +98,6 @@ def point_settings(model, spread):
 
 def point_dir(work, model, spread):
     return Path(work) / "map" / model / f"spread{spread}"
-
-
-def grainpile(build):
-    exe = Path(build) / "grainpile"
-    if not exe.is_file():
-        raise SystemExit(f"error: {exe} not found: build first (cmake --build {build})")
-    return str(exe)
 
 
 def run_point(exe, work, model, spread, seeds, jobs, log, out=None, extra=None):

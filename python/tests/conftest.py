@@ -46,8 +46,12 @@ def grainpile_bin():
 @pytest.fixture(scope="session")
 def cli_run(grainpile_bin, tmp_path_factory):
     """A run of SMALL by the command line: its directory."""
-    out = tmp_path_factory.mktemp("cli") / "run"
-    subprocess.run([grainpile_bin, "run", "--quiet", "--preset", "quick"] + set_args(SMALL) + ["--out", str(out)],
+    return run_cli(grainpile_bin, SMALL, tmp_path_factory.mktemp("cli") / "run")
+
+
+def run_cli(grainpile_bin, keys, out):
+    """`grainpile run --preset quick` with keys as --set overrides into out: out."""
+    subprocess.run([grainpile_bin, "run", "--quiet", "--preset", "quick"] + set_args(keys) + ["--out", str(out)],
                    check=True, capture_output=True)
     return out
 

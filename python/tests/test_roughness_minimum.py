@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import grainpile
-from conftest import COMPARE_RUNS, SMALL, set_args
+from conftest import COMPARE_RUNS, SMALL, run_cli, set_args
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
                                 "tests", "cli"))
@@ -30,10 +30,7 @@ PREFIX = {"W_m": "t_W", "top_width_m": "t_W_surface"}
 
 @pytest.fixture(scope="module")
 def long_run(grainpile_bin, tmp_path_factory):
-    out = tmp_path_factory.mktemp("tw") / "run"
-    subprocess.run([grainpile_bin, "run", "--quiet", "--preset", "quick"] + set_args(LONG) + ["--out", str(out)],
-                   check=True, capture_output=True)
-    return out
+    return run_cli(grainpile_bin, LONG, tmp_path_factory.mktemp("tw") / "run")
 
 
 def csv_value(text):
