@@ -526,8 +526,10 @@ void checkCombinations(const Reader& r, const RunConfig& c) {
     refuse("base.amplitude", "applies to base.type = \"cosine\" only (it is \"row\")");
   if (c.model.type == ModelType::B && c.model.hertz.tsujiDamping && r.userSet("model.reference_speed"))
     refuse("model.reference_speed", "has no effect with model.tsuji = true (Tsuji damping gives the same restitution at every speed)");
-  if (c.protocol.settleTime == 0 && c.model.settlingDragRate > 0 && r.userSet("model.settling_drag_rate"))
-    refuse("model.settling_drag_rate", "acts during settling only, and protocol.settle_time = 0 turns settling off");
+  if (c.protocol.settleTime == 0 && c.protocol.quenchTime == 0 && c.model.settlingDragRate > 0 &&
+      r.userSet("model.settling_drag_rate"))
+    refuse("model.settling_drag_rate",
+           "acts during settling and quenches only, and protocol.settle_time = 0 and protocol.quench_time = 0 turn both off");
   if (!c.initialState.empty()) {
     for (const char* k : {"pile.layers", "pile.box_width", "pile.spacing_factor", "pile.displacement_amplitude", "pile.velocity_amplitude",
                           "pile.vacancy_fraction", "pile.size_spread", "pile.order"})

@@ -185,7 +185,7 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(onlyFor(B, boolean("model.tsuji", FIELD(model.hertz.tsujiDamping),
                                  "model B: Tsuji-type damping ~ delta^(1/4) (e independent of speed, force continuous at contact)")));
   s.push_back(number("model.settling_drag_rate", FIELD(model.settlingDragRate), "1/s", closed(0, 1e6),
-                     "global viscous drag during settling only (e.g. 100 for disordered model A piles)"));
+                     "global viscous drag during settling and quenches (protocol.quench_time) only (e.g. 100 for disordered model A piles)"));
   s.push_back(number("model.neighbour_skin", FIELD(model.neighbourSkin), "sigma", leftOpen(0, 1), "neighbour-list skin"));
   s.push_back(number("model.max_overlap", FIELD(model.maxOverlapFraction), "sigma", open(0, 1),
                      "a pair overlap beyond this stops the run as a blow-up"));
@@ -219,6 +219,10 @@ std::vector<KeySpec> buildSchema() {
   // [protocol]: ProtocolParams.
   s.push_back(number("protocol.settle_time", FIELD(protocol.settleTime), "s", closed(0, 1e4),
                      "longest settling stage before the first tilt (0: none); at most 1e4 s (hours of simulated time)"));
+  s.push_back(number("protocol.quench_time", FIELD(protocol.quenchTime), "s", closed(0, 1e4),
+                     "after a tilt that reached protocol.t_max still moving: the settling drag at that tilt until "
+                     "motion is arrested or this time, so that the next tilt starts from rest (0: none, the default; "
+                     "part of the protocol: it changes the dynamics)"));
   s.push_back(number("protocol.tilt_start", FIELD(protocol.tiltStartDeg), "deg", rightOpen(0, 89), "Theta_0: tilt of the settling stage"));
   s.push_back(number("protocol.tilt_step", FIELD(protocol.tiltStepDeg), "deg", closed(1e-3, 45),
                      "tilt increment; at least 0.001 deg (finer steps are below the angle's last digits in the outputs)"));

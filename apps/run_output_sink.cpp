@@ -49,6 +49,10 @@ std::string describePosition(const protocol::ProtocolState& ps, const protocol::
       if (ps.completedTilts == 0) out << "after settling";
       else out << "after the tilt to " << p.tiltStartDeg + double(ps.completedTilts) * p.tiltStepDeg << " deg";
       break;
+    case protocol::Stage::Quench:
+      out << "quench after the tilt to " << p.tiltStartDeg + double(ps.completedTilts) * p.tiltStepDeg
+          << " deg, t = " << ps.state.time << " s";
+      break;
     case protocol::Stage::InTilt:
       out << "tilt " << p.tiltStartDeg + double(ps.completedTilts + 1) * p.tiltStepDeg << " deg, t = " << ps.state.time
           << " s";
@@ -172,8 +176,9 @@ void OutputSink::onTiltEnd(const protocol::TiltResult& r, const State& s) {
   std::ostringstream out;
   out << "tilt " << r.tiltDeg << " deg done: " << r.duration << " s, arrested "
       << (r.arrested ? "yes" : "no") << ", onset " << (r.onset ? "yes" : "no") << ", started from rest "
-      << (r.startedFromRest ? "yes" : "no") << " (kinetic energy " << r.startKineticEnergy << " J), "
-      << r.work.steps << " steps, " << r.wallSeconds << " s wall";
+      << (r.startedFromRest ? "yes" : "no") << " (kinetic energy " << r.startKineticEnergy << " J";
+  if (r.quenchBefore > 0) out << ", after a quench of " << r.quenchBefore << " s";
+  out << "), " << r.work.steps << " steps, " << r.wallSeconds << " s wall";
   log(out.str());
   writeSnapshot("tilt_" + tiltTag(r.tiltDeg), s, r.tiltDeg);
   writeStateCsv(dir_ / ("state_tilt_" + tiltTag(r.tiltDeg) + ".csv"), s, system_);

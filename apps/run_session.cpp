@@ -208,8 +208,19 @@ struct CheckpointChoice {
 };
 
 /// How far a protocol state is into the run: later tilts, then later stages, then more chunks.
+/// With the same tilts finished, the stages follow in the order Settle (before the first
+/// tilt only), Quench (after the last finished tilt), BetweenTilts, InTilt, Finished.
 std::tuple<std::uint64_t, int, std::uint64_t> progressKey(const protocol::ProtocolState& ps) {
-  return {ps.completedTilts, int(ps.stage), ps.chunks};
+  using protocol::Stage;
+  int rank = 0;
+  switch (ps.stage) {
+    case Stage::Settle: rank = 0; break;
+    case Stage::Quench: rank = 1; break;
+    case Stage::BetweenTilts: rank = 2; break;
+    case Stage::InTilt: rank = 3; break;
+    case Stage::Finished: rank = 4; break;
+  }
+  return {ps.completedTilts, rank, ps.chunks};
 }
 
 /**
@@ -299,6 +310,7 @@ void fillResults(nlohmann::json& summary, const protocol::RunResult& result) {
                         {"roughness_minima_s", t.roughnessMinima},
                         {"start_kinetic_energy_J", t.startKineticEnergy},
                         {"started_from_rest", t.startedFromRest},
+                        {"quench_before_s", t.quenchBefore},
                         {"final_kinetic_energy_J", t.finalKineticEnergy},
                         {"work", statsJson(t.work)},
                         {"wall_s", t.wallSeconds}};

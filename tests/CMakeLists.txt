@@ -48,7 +48,7 @@ endif()
 
 # Kill-and-resume and torn checkpoints, for each integrator (needs bash and python3).
 if(TARGET grainpile_app)
-  foreach(method verlet arkode)
+  foreach(method verlet arkode quench)
     add_test(NAME cli_resume_${method}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_resume_cli.sh $<TARGET_FILE:grainpile_app> ${method})
   endforeach()

@@ -6,9 +6,9 @@ time t_aval and the roughness minimum t_W behave as the paper says.
     /usr/bin/python3 validation/onset_study.py run    [--build build] [--work DIR] [--jobs 2] [STUDY ...]
     /usr/bin/python3 validation/onset_study.py report [--build build] [--work DIR]
 
-STUDY is map (the preparation map), epoch (the chosen preparation at EPOCH_SEEDS seeds) or
-verlet (the chosen preparations with Verlet, dt = 2e-6 s, VERLET_SEEDS seeds, for the paper's
-table); default map and epoch, in that order. `run` launches `grainpile ensemble` per point (resumable: run
+STUDY is map (the preparation map), epoch (the chosen preparation at EPOCH_SEEDS seeds), rest
+(the same with a quench before every tilt, so that each starts from rest) or verlet (the chosen preparations with Verlet, dt = 2e-6 s, VERLET_SEEDS seeds, model A at eta 0.95
+and 0.5 and model B, for the paper's table); default map and epoch, in that order. `run` launches `grainpile ensemble` per point (resumable: run
 the same command again to continue); `report` reads the member runs and writes
 validation/results/onset/ (tables in Markdown and CSV, figures).
 
@@ -37,6 +37,12 @@ Everything below is fixed before any of these runs was looked at:
   before (Theta_aval - 1, the same pile one degree lower, the same tilt-step transient,
   trend and breathing, no slide) with the same seed's t_aval as the reference time; the two
   fractions are compared by Fisher's exact test (one-sided: more in the avalanche tilt).
+- Starting from rest (the rest study, fixed after the epoch study had shown that almost no
+  avalanche tilt starts from rest, before any rest run): the chosen preparations at
+  EPOCH_SEEDS seeds (WORK/rest/{A,B}) with protocol.quench_time = 0.5 s (the settling
+  time, with the settling drag of 100 1/s), everything else as the epoch study; reported
+  with the same statistics, for the avalanche tilts that started from rest beside all of
+  them.
 - The superposed epoch: Delta W(t) = (W(t) - W(t_aval)) / N' (per top-layer grain, in
   sigma) against t - t_aval in [-0.15, 0.1] s, averaged over the seeds that have the
   time, with a 95 % bootstrap band over seeds (2000 resamples, seed 1); the control is the
@@ -87,6 +93,7 @@ EPOCH_SEEDS = 16
 ETA05_SEEDS = 8
 VERLET_SEEDS = 8
 VERLET = {"integrator.method": "verlet", "integrator.dt": "2e-6"}
+REST = {"protocol.quench_time": "0.5"}  # the rest study: a quench of at most the settling time
 JITTER = "1.5e-5"  # the quick preset's displacement amplitude [m], every spread
 EPOCH_WINDOW = (-0.15, 0.1)
 PAPER_T_AVAL = (0.05, 0.075)
@@ -146,6 +153,10 @@ class Member:
 
     def tilt(self, deg):
         return self.tilts.get(deg)
+
+    def total_mass(self):
+        """Sum of the grains' masses [kg] (state_initial.csv)."""
+        return sum(float(r["mass_kg"]) for r in read_rows(self.dir / "state_initial.csv"))
 
     def roughness(self, deg):
         """(t, W, w) of one tilt from roughness.csv (W of Eq. 6-7, NaN before the window is
@@ -243,6 +254,9 @@ class Seed:
         self.t_detect = aval["t_detect_s"]
         self.from_rest = aval["started_from_rest"]
         self.start_ke = aval["start_kinetic_energy_J"]
+        self.quench = aval.get("quench_before_s", 0.0)
+        # (1/2) sum m v_arrest^2 from the settled masses (the run's arrest energy)
+        self.arrest_energy = 0.5 * m.summary["config"]["protocol"]["arrest_speed"] ** 2 * m.total_mass()
         self.n_top = aval["top_layer_grains"]
         self.control = m.tilt(m.theta - 1.0)
         self.sigma = sigma
@@ -337,64 +351,95 @@ def band(curves, rng, resamples=2000):
     return mean, lo, hi, n
 
 
-def report_epoch(work, gp, figures):
-    import numpy as np
-    lines = []
-    all_seeds = {}
-    for model in MODELS:
-        spread = chosen_spread(work, model)
-        ms = members(point_dir(work, model, spread))
-        seeds = [Seed(m, gp, sigma_of(m)) for m in ms if m.theta is not None]
-        all_seeds[model] = (spread, ms, seeds)
-        thetas = [s.theta for s in seeds]
-        lines += [f"### Model {model}, size spread {spread}: {len(ms)} seeds, {len(seeds)} slid", "",
-                  f"- Theta_aval: {fmt(mean_sd(thetas), 2)} degrees (paper: {PAPER_ANGLE[model]:g}); "
-                  f"per seed: {', '.join(f'{t:g}' for t in thetas)}"]
-        ta = [s.t_aval for s in seeds]
-        td = [s.t_detect for s in seeds]
-        inside = sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])
-        lines.append(f"- t_aval (commencement): median {statistics.median(ta):.3f} s, range {min(ta):.3f}-{max(ta):.3f} s, "
-                     f"{inside} of {len(ta)} in the paper's 0.05-0.075 s; t_detect median {statistics.median(td):.3f} s")
-        before = [s.control for s in seeds if s.control is not None]
+def seed_lines(title, ms, seeds):
+    """The statistics of one ensemble's avalanches (the rules in the module's docstring)."""
+    thetas = [s.theta for s in seeds]
+    lines = [f"### {title}: {len(ms)} seeds, {len(seeds)} slid", "",
+             f"- Theta_aval: {fmt(mean_sd(thetas), 2)} degrees; per seed: {', '.join(f'{t:g}' for t in thetas)}"]
+    if not seeds:
+        return lines + [""]
+    ta = [s.t_aval for s in seeds]
+    td = [s.t_detect for s in seeds]
+    inside = sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])
+    lines.append(f"- t_aval (commencement): median {statistics.median(ta):.3f} s, range {min(ta):.3f}-{max(ta):.3f} s, "
+                 f"{inside} of {len(ta)} in the paper's 0.05-0.075 s; t_detect median {statistics.median(td):.3f} s")
+    before = [s.control for s in seeds if s.control is not None]
+    if before:
         lines.append(f"- the tilt before (Theta_aval - 1): arrested in {sum(1 for c in before if c['arrested'])} of "
                      f"{len(before)}; its final kinetic energy median {statistics.median(c['final_kinetic_energy_J'] for c in before):.2g} J "
                      f"(range {min(c['final_kinetic_energy_J'] for c in before):.2g}-{max(c['final_kinetic_energy_J'] for c in before):.2g} J)")
-        rest = [s for s in seeds if s.from_rest]
-        if rest:
-            rt = [s.t_aval for s in rest]
-            lines.append(f"- avalanche tilts that started from rest: {len(rest)} of {len(seeds)}; their t_aval median "
-                         f"{statistics.median(rt):.3f} s ({sum(1 for t in rt if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} in 0.05-0.075 s)")
-        else:
-            lines.append(f"- avalanche tilts that started from rest: 0 of {len(seeds)} (start kinetic energies "
-                         f"{min(s.start_ke for s in seeds):.2g}-{max(s.start_ke for s in seeds):.2g} J)")
+    quenched = [s.quench for s in seeds if s.quench > 0]
+    if quenched:
+        lines.append(f"- a quench before the avalanche tilt in {len(quenched)} of {len(seeds)} seeds, "
+                     f"{min(quenched):.3f}-{max(quenched):.3f} s of drag")
+    rest = [s for s in seeds if s.from_rest]
+    ke = (f"start kinetic energies {min(s.start_ke for s in seeds):.2g}-{max(s.start_ke for s in seeds):.2g} J, "
+          f"arrest energy {seeds[0].arrest_energy:.2g} J")
+    if rest:
+        rt = [s.t_aval for s in rest]
+        lines.append(f"- avalanche tilts that started from rest: {len(rest)} of {len(seeds)} ({ke}); their t_aval median "
+                     f"{statistics.median(rt):.3f} s, range {min(rt):.3f}-{max(rt):.3f} s, "
+                     f"{sum(1 for t in rt if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} in 0.05-0.075 s")
+    else:
+        lines.append(f"- avalanche tilts that started from rest: 0 of {len(seeds)} ({ke})")
+    groups = [("all avalanche tilts", seeds)]
+    if len(rest) >= 4 and len(rest) < len(seeds):  # (fewer: their t_aval above says all there is)
+        groups.append(("those that started from rest", rest))
+    for group, chosen in groups:
         for signal, name in (("W", "W of Eq. 6-7"), ("w", "surface width w")):
-            found = sum(1 for s in seeds if s.tw[("aval", signal)] is not None)
-            held = sum(1 for s in seeds if s.held("aval", signal))
-            with_control = [s for s in seeds if s.control is not None]
+            found = sum(1 for s in chosen if s.tw[("aval", signal)] is not None)
+            held = sum(1 for s in chosen if s.held("aval", signal))
+            with_control = [s for s in chosen if s.control is not None]
             c_found = sum(1 for s in with_control if s.tw[("control", signal)] is not None)
             c_held = sum(1 for s in with_control if s.held("control", signal))
-            p = fisher_greater(held, len(seeds), c_held, len(with_control)) if with_control else float("nan")
+            p = fisher_greater(held, len(chosen), c_held, len(with_control)) if with_control else float("nan")
             cut_found = sum(1 for s in with_control if s.tw[("control_cut", signal)] is not None)
             cut_held = sum(1 for s in with_control if s.held("control_cut", signal))
-            p_cut = fisher_greater(held, len(seeds), cut_held, len(with_control)) if with_control else float("nan")
-            times = [s.tw[("aval", signal)]["time"] for s in seeds if s.tw[("aval", signal)] is not None]
+            p_cut = fisher_greater(held, len(chosen), cut_held, len(with_control)) if with_control else float("nan")
+            times = [s.tw[("aval", signal)]["time"] for s in chosen if s.tw[("aval", signal)] is not None]
             tw_text = (f"t_W median {statistics.median(times):.3f} s, "
                        f"{sum(1 for t in times if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} in 0.05-0.075 s") if times else "no t_W"
-            lines.append(f"- {name}: a real minimum in {found} of {len(seeds)} avalanche tilts ({tw_text}); "
-                         f"t_W <= t_aval in {held} of {len(seeds)}; null (the tilt before, same reference time): "
+            lines.append(f"- {name}, {group}: a real minimum in {found} of {len(chosen)} avalanche tilts ({tw_text}); "
+                         f"t_W <= t_aval in {held} of {len(chosen)}; null (the tilt before, same reference time): "
                          f"real minimum in {c_found}, t_W <= t_aval in {c_held} of {len(with_control)}; "
                          f"Fisher one-sided p = {p:.3f}; sensitivity (added after the first report): the "
-                       f"control's record cut at the avalanche tilt's length: real minimum in {cut_found}, "
-                       f"t_W <= t_aval in {cut_held}, p = {p_cut:.3f}")
-        lines.append("")
-    if figures:
-        plot_epoch(all_seeds, figures)
-        plot_w_tilts(all_seeds, gp, figures)
-        plot_t_aval(all_seeds, figures)
+                         f"control's record cut at the avalanche tilt's length: real minimum in {cut_found}, "
+                         f"t_W <= t_aval in {cut_held}, p = {p_cut:.3f}")
+    lines.append("")
     return lines
 
 
-def plot_epoch(all_seeds, out):
+def report_epoch(work, gp, figures):
+    """The epoch study (ARKODE, EPOCH_SEEDS seeds), and beside it the rest study (a quench
+    before every tilt) and the Verlet ensembles (VERLET_SEEDS seeds), each with its epoch
+    figure."""
+    lines = []
+    studies = [("", "ARKODE rtol 1e-6", lambda model, spread: point_dir(work, model, spread), "epoch.png"),
+               ("rest", "ARKODE rtol 1e-6, a quench of at most 0.5 s before each tilt (the rest study)",
+                lambda model, spread: Path(work) / "rest" / model, "epoch_rest.png"),
+               ("verlet", "Verlet dt 2e-6 s", lambda model, spread: Path(work) / "verlet" / model, "epoch_verlet.png")]
+    for key, what, where, figure in studies:
+        all_seeds = {}
+        for model in MODELS:
+            spread = chosen_spread(work, model)
+            ms = members(where(model, spread))
+            if not ms:
+                continue
+            seeds = [Seed(m, gp, sigma_of(m)) for m in ms if m.theta is not None]
+            all_seeds[model] = (spread, ms, seeds)
+            lines += seed_lines(f"Model {model}, size spread {spread}, {what} (paper: {PAPER_ANGLE[model]:g} degrees)",
+                                ms, seeds)
+        if figures and all_seeds:
+            plot_epoch(all_seeds, figures, figure, what)
+            if not key:
+                plot_w_tilts(all_seeds, gp, figures)
+                plot_t_aval(all_seeds, figures, "t_aval.png")
+            elif key == "rest":
+                plot_t_aval(all_seeds, figures, "t_aval_rest.png")
+    return lines
+
+
+def plot_epoch(all_seeds, out, filename, what):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -418,10 +463,10 @@ def plot_epoch(all_seeds, out):
             ax.set_ylabel(label)
             ax.set_title(f"model {model}, spread {spread}")
             ax.legend(fontsize=8)
-    fig.suptitle("Superposed epoch of the roughness about the commencement t_aval (mean, 95 % bootstrap band over seeds)\n"
-                 + stamp(all_seeds), fontsize=9)
+    fig.suptitle(f"Superposed epoch of the roughness about the commencement t_aval (mean, 95 % bootstrap band over seeds)\n"
+                 f"{what}; " + stamp(all_seeds), fontsize=9)
     fig.tight_layout()
-    path = out / "epoch.png"
+    path = out / filename
     fig.savefig(path, dpi=110)
     print(f"wrote {path}")
 
@@ -474,7 +519,7 @@ def plot_w_tilts(all_seeds, gp, out):
         print(f"wrote {path}")
 
 
-def plot_t_aval(all_seeds, out):
+def plot_t_aval(all_seeds, out, name):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -493,7 +538,7 @@ def plot_t_aval(all_seeds, out):
         ax.legend(fontsize=7)
     fig.suptitle(stamp(all_seeds), fontsize=8)
     fig.tight_layout()
-    path = out / "t_aval.png"
+    path = out / name
     fig.savefig(path, dpi=110)
     print(f"wrote {path}")
 
@@ -572,6 +617,10 @@ def main():
                 # The paper's third case, model A at eta 0.5, on model A's chosen preparation.
                 status = status or run_point(exe, work, "A", chosen_spread(work, "A"), ETA05_SEEDS, args.jobs, log,
                                              out=Path(work) / "eta0.5", extra={"model.eta": "0.5"})
+            elif study == "rest":
+                for model in ("B", "A"):
+                    status = status or run_point(exe, work, model, chosen_spread(work, model), EPOCH_SEEDS, args.jobs,
+                                                 log, out=Path(work) / "rest" / model, extra=REST)
             elif study == "verlet":
                 # The chosen preparations again with Verlet at the statistics study's step
                 # (dt = 2e-6 s, which gave the statistics of 1e-7 s there), for the table's
@@ -579,8 +628,11 @@ def main():
                 for model in MODELS:
                     status = status or run_point(exe, work, model, chosen_spread(work, model), VERLET_SEEDS,
                                                  args.jobs, log, out=Path(work) / "verlet" / model, extra=VERLET)
+                # and the paper's third case, model A at eta 0.5 (WORK/verlet/A0.5)
+                status = status or run_point(exe, work, "A", chosen_spread(work, "A"), VERLET_SEEDS, args.jobs, log,
+                                             out=Path(work) / "verlet" / "A0.5", extra={**VERLET, "model.eta": "0.5"})
             else:
-                raise SystemExit(f"error: unknown study {study!r} (map, epoch, verlet)")
+                raise SystemExit(f"error: unknown study {study!r} (map, epoch, rest, verlet)")
         return status
     return report(args, work)
 

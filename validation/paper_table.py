@@ -10,7 +10,9 @@ CASE is A0.95 (model A, eta 0.95), A0.5 (model A, eta 0.5) or B (model B, e 0.75
 INTEGRATOR a label (arkode, verlet, ...); DIR an ensemble directory (DIR/members/*/seed-N/).
 Any number of ensembles per case. Without --ensemble: the onset study's ensembles under
 --work (validation/onset_study.py: model A and B at the spread `chosen_spread` names,
-map/{A,B}/spread{S}; model A eta 0.5 at eta0.5/), labelled arkode. A case or an integrator
+map/{A,B}/spread{S}; model A eta 0.5 at eta0.5/), labelled arkode, and the Verlet
+ensembles of `onset_study.py run verlet` (verlet/A, verlet/B, verlet/A0.5), labelled
+verlet. A case or an integrator
 without an ensemble gets rows that say so. `report` writes OUT/paper_table.md and
 OUT/paper_table.csv (default validation/results/paper_table/), the figures OUT/fig1a.png,
 fig1b.png, fig1c.png, fig3a.png, fig3b.png, and prints the table. `run --dev DIR` makes the
@@ -731,9 +733,9 @@ def parse_ensembles(specs, work):
             ensembles[case] = {"arkode": None}
             MISSING[(case, "arkode")] = f"no arkode ensemble yet ({str(e).removeprefix('error: ')})"
     ensembles["A0.5"] = {"arkode": str(work / "eta0.5")}
-    for case, model in (("A0.95", "A"), ("B", "B")):  # onset_study.py run verlet
-        if (work / "verlet" / model / "members").is_dir():
-            ensembles[case]["verlet"] = str(work / "verlet" / model)
+    for case, sub in (("A0.95", "A"), ("B", "B"), ("A0.5", "A0.5")):  # onset_study.py run verlet
+        if (work / "verlet" / sub / "members").is_dir():
+            ensembles[case]["verlet"] = str(work / "verlet" / sub)
     return ensembles
 
 

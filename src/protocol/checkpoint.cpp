@@ -108,6 +108,7 @@ class Encoder {
     f64(r.finalKineticEnergy);
     f64(r.startKineticEnergy);
     boolean(r.startedFromRest);
+    f64(r.quenchBefore);
     stats(r.work);
     f64(r.wallSeconds);
   }
@@ -223,6 +224,7 @@ class Decoder {
     r.finalKineticEnergy = f64();
     r.startKineticEnergy = f64();
     r.startedFromRest = boolean();
+    r.quenchBefore = f64();
     r.work = stats();
     r.wallSeconds = f64();
     return r;
@@ -320,6 +322,7 @@ std::string encodeCheckpoint(const Checkpoint& c) {
   e.u64(ps.restarts);
   e.state(ps.state);
   e.f64(ps.energyBudget);
+  e.f64(ps.pendingQuench);
   e.u64(ps.integrator.integers.size());
   for (std::uint64_t v : ps.integrator.integers) e.u64(v);
   e.f64s(ps.integrator.reals);
@@ -407,7 +410,7 @@ Checkpoint decodeCheckpoint(std::string_view bytes, const std::string& expectedV
   }
   ProtocolState& ps = c.protocol;
   const std::uint64_t stage = d.u64();
-  if (stage > std::uint64_t(Stage::Finished)) d.fail("unknown stage " + std::to_string(stage));
+  if (stage > std::uint64_t(Stage::Quench)) d.fail("unknown stage " + std::to_string(stage));
   ps.stage = Stage(stage);
   ps.completedTilts = d.u64();
   ps.chunks = d.u64();
@@ -416,6 +419,7 @@ Checkpoint decodeCheckpoint(std::string_view bytes, const std::string& expectedV
   ps.restarts = d.u64();
   ps.state = d.state("the state");
   ps.energyBudget = d.f64();
+  ps.pendingQuench = d.f64();
   ps.integrator.integers.resize(d.count(8, "the integrator's memory"));
   for (std::uint64_t& v : ps.integrator.integers) v = d.u64();
   ps.integrator.reals = d.f64s("the integrator's memory");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -108,6 +109,8 @@ void ProtocolParams::validate() const {
                "protocol.arrest_interval", arrestInterval, "in (0, protocol.t_max] s");
   requireParam(std::isfinite(settleTime) && settleTime >= 0, "protocol.settle_time", settleTime,
                ">= 0 s");
+  requireParam(std::isfinite(quenchTime) && quenchTime >= 0, "protocol.quench_time", quenchTime,
+               ">= 0 s (0: no quench)");
   requireParam(std::isfinite(checkpointInterval) && checkpointInterval >= 0, "checkpoint.interval",
                checkpointInterval, ">= 0 s (0: checkpoints at stage ends only)");
   if (checkpointInterval > 0) {
@@ -134,6 +137,9 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
   observe_.validate();
   system_ = std::make_unique<model::System>(modelParams_, pile_);
   engine_ = std::make_unique<engine::ForceEngine>(*system_);
+  if (protocol_.quenchTime > 0 && !(modelParams_.settlingDragRate > 0))
+    throw ConfigError("protocol.quench_time > 0 needs model.settling_drag_rate > 0 (the quench is the settling drag "
+                      "at the tilt that ended moving; without it nothing arrests the motion)");
   if (integratorParams_.kind == IntegratorKind::Arkode && protocol_.checkpointInterval > 0) {
     const double ratio = protocol_.checkpointInterval / integratorParams_.restartInterval;
     const double whole = std::round(ratio);
@@ -262,54 +268,75 @@ ProtocolState TiltProtocol::initialState() const {
   return ps;
 }
 
-bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
-  SettleResult& result = ps.result.settle;
-  const auto start = std::chrono::steady_clock::now();
-  const double wallBase = result.wallSeconds;
-  system_->setTilt(protocol_.tiltStartDeg * kDeg);
+TiltProtocol::DragEnd TiltProtocol::dragStage(ProtocolState& ps, ProtocolSink& sink, double tiltDeg,
+                                              double stageEnd, integrate::IntegratorStats& work,
+                                              const std::function<void()>& beforeCheckpoint) {
+  system_->setTilt(tiltDeg * kDeg);
   system_->setDragRate(modelParams_.settlingDragRate);
   integrate::SystemDynamics dynamics(*engine_);
   restartIntegrator();
   const bool resumed = ps.chunks + ps.arrestChecks + ps.checkpoints + ps.restarts > 0;
   if (resumed) integrator_->restore(ps.integrator, ps.state);
   ps.integrator = {};
-  integrator_->landAt(protocol_.settleTime);
+  integrator_->landAt(stageEnd);
   if (!resumed) ps.energyBudget = energyBudget(*engine_, ps.state.data(), grainDiameter());
   const double arrestKinetic = arrestEnergy(*system_, protocol_.arrestSpeed);
   State& state = ps.state;
-  while (state.time < protocol_.settleTime) {
-    const double tNext = nextMark(ps, protocol_.settleTime);
+  DragEnd end = DragEnd::TimeUp;
+  while (state.time < stageEnd) {
+    const double tNext = nextMark(ps, stageEnd);
     const auto r = integrator_->advance(dynamics, state, tNext, nullptr, nullptr);
-    addWork(result.work, r.work);
-    const Marks marks = passMarks(ps, protocol_.settleTime);
+    addWork(work, r.work);
+    const Marks marks = passMarks(ps, stageEnd);
     bool stop = false;
     if (marks.check) {
       checkEnergy(state.time, state.data(), ps.energyBudget);
-      sink.onProgress(protocol_.tiltStartDeg, state.time, protocol_.settleTime);
+      sink.onProgress(tiltDeg, state.time, stageEnd);
       stop = sink.stopRequested();
     }
-    if (marks.arrest) {
-      result.kineticEnergy = system_->kineticEnergy(state.data());
-      if (result.kineticEnergy < arrestKinetic && state.time >= 2 * protocol_.arrestInterval) {
-        result.arrested = true;
-        break;
-      }
+    if (marks.arrest && state.time >= 2 * protocol_.arrestInterval &&
+        system_->kineticEnergy(state.data()) < arrestKinetic) {
+      end = DragEnd::Arrested;
+      break;
     }
     if (stop || marks.checkpoint) {
-      result.wallSeconds = wallBase + seconds(start);
-      if (!checkpointInStage(ps, sink, stop)) return false;
+      if (beforeCheckpoint) beforeCheckpoint();
+      if (!checkpointInStage(ps, sink, stop)) return DragEnd::Stopped;
     }
-    restartIfDue(marks, protocol_.settleTime);
+    restartIfDue(marks, stageEnd);
   }
-  if (protocol_.settleTime == 0) result.arrested = true;
+  system_->setDragRate(0.0);
+  return end;
+}
+
+bool TiltProtocol::settle(ProtocolState& ps, ProtocolSink& sink) {
+  SettleResult& result = ps.result.settle;
+  const auto start = std::chrono::steady_clock::now();
+  const double wallBase = result.wallSeconds;
+  const DragEnd end = dragStage(ps, sink, protocol_.tiltStartDeg, protocol_.settleTime, result.work,
+                                [&] { result.wallSeconds = wallBase + seconds(start); });
+  if (end == DragEnd::Stopped) return false;
+  result.arrested = end == DragEnd::Arrested || protocol_.settleTime == 0;
+  State& state = ps.state;
   result.duration = state.time;
   result.kineticEnergy = system_->kineticEnergy(state.data());
   result.pile = observe::describePile(state, system_->radius(), system_->boxWidth(), grainDiameter());
-  system_->setDragRate(0.0);
   result.wallSeconds = wallBase + seconds(start);
   sink.onSettled(result, state);
   addWork(ps.result.work, result.work);
   ps.stage = tiltCount() == 0 ? Stage::Finished : Stage::BetweenTilts;
+  resetStageCounters(ps);
+  ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
+  sink.onCheckpoint(ps, ProtocolSink::CheckpointReason::StageEnd);
+  return !sink.stopRequested();
+}
+
+bool TiltProtocol::quench(ProtocolState& ps, ProtocolSink& sink) {
+  const DragEnd end = dragStage(ps, sink, tiltAngleDeg(ps.completedTilts), protocol_.quenchTime, ps.result.work, {});
+  if (end == DragEnd::Stopped) return false;
+  ps.pendingQuench = ps.state.time;
+  ps.state.time = 0.0;
+  ps.stage = Stage::BetweenTilts;
   resetStageCounters(ps);
   ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
   sink.onCheckpoint(ps, ProtocolSink::CheckpointReason::StageEnd);
@@ -443,6 +470,8 @@ void TiltProtocol::beginTilt(ProtocolState& ps, ProtocolSink& sink, bool fresh) 
   tp.result.topLayerGrains = tp.sets.topLayers.size();
   tp.result.startKineticEnergy = system_->kineticEnergy(tp.start.data());
   tp.result.startedFromRest = tp.result.startKineticEnergy < arrestEnergy(*system_, protocol_.arrestSpeed);
+  tp.result.quenchBefore = ps.pendingQuench;
+  ps.pendingQuench = 0.0;
   ps.stage = Stage::InTilt;
   resetStageCounters(ps);
   sink.onTiltStart(tiltDeg, tp.start, tp.sets);
@@ -563,8 +592,11 @@ bool TiltProtocol::finishTilt(TiltRun& run, ProtocolState& ps, ProtocolSink& sin
     ps.result.avalancheTiltDeg = run.tiltDeg;
     ps.result.avalancheTime = result.commencementTime;
   }
-  ps.stage = result.onset || number >= tiltCount() ? Stage::Finished : Stage::BetweenTilts;
+  ps.stage = result.onset || number >= tiltCount() ? Stage::Finished
+             : protocol_.quenchTime > 0 && !result.arrested ? Stage::Quench
+                                                             : Stage::BetweenTilts;
   resetStageCounters(ps);
+  if (ps.stage == Stage::Quench) ps.state.time = 0.0;  // the quench's own clock
   ps.tilt = TiltProgress{};
   ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
   sink.onCheckpoint(ps, ProtocolSink::CheckpointReason::StageEnd);
@@ -581,7 +613,7 @@ RunResult TiltProtocol::execute(ProtocolState& ps, ProtocolSink& sink) {
   wallBase_ = ps.result.wallSeconds;
   bool going = true;
   if (ps.stage == Stage::Settle) going = settle(ps, sink);
-  while (going && ps.stage != Stage::Finished) going = runTilt(ps, sink);
+  while (going && ps.stage != Stage::Finished) going = ps.stage == Stage::Quench ? quench(ps, sink) : runTilt(ps, sink);
   ps.result.wallSeconds = wallBase_ + seconds(sessionStart_);
   RunResult result = ps.result;
   result.interrupted = !going;
@@ -603,7 +635,10 @@ RunResult TiltProtocol::resume(const ProtocolState& from, ProtocolSink& sink) {
     refuse("its state has " + std::to_string(from.state.grainCount) + " grains and " +
            std::to_string(from.state.auxCount) + " aux components (expected " + std::to_string(n) + " and " +
            std::to_string(aux) + ")");
-  if (from.stage > Stage::Finished) refuse("unknown stage");
+  if (from.stage > Stage::Quench) refuse("unknown stage");
+  if (from.stage == Stage::Quench && (from.completedTilts == 0 || !(protocol_.quenchTime > 0)))
+    refuse("it stands in a quench, and this run has " +
+           std::string(protocol_.quenchTime > 0 ? "no finished tilt before it" : "protocol.quench_time = 0"));
   if (from.completedTilts > tiltCount() || from.result.tilts.size() != from.completedTilts)
     refuse("it has " + std::to_string(from.completedTilts) + " finished tilts of " + std::to_string(tiltCount()));
   if (from.stage == Stage::InTilt) {

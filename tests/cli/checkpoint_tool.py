@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
-"""Reads and rewrites grainpile checkpoint files (format 3; the stage is read from the payload's head, the same in every format) for the CLI tests.
+"""Reads and rewrites grainpile checkpoint files (format 4; the stage is read from the payload's head, the same in every format) for the CLI tests.
 
-  checkpoint_tool.py stage FILE            prints the stage: settle, between, in_tilt, finished
+  checkpoint_tool.py stage FILE            prints the stage: settle, between, in_tilt, finished, quench
   checkpoint_tool.py set-version FILE V    rewrites the program version, with a valid CRC-32
 """
 import struct
 import sys
 import zlib
 
-STAGES = ['settle', 'between', 'in_tilt', 'finished']
+STAGES = ['settle', 'between', 'in_tilt', 'finished', 'quench']
 
 
 def read(path):

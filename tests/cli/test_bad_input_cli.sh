@@ -105,7 +105,8 @@ expect_error dt-arkode "integrator.dt applies to integrator.method = \"verlet\" 
 expect_error rtol-fixed "integrator.rtol has no effect with integrator.fixed_step > 0" --set integrator.method=arkode --set integrator.fixed_step=1e-6 --set integrator.rtol=1e-8
 expect_error path-net "observe.path_resolution applies to observe.displacement = \"path\" only" --set observe.path_resolution=0.00125
 expect_error amplitude-row "base.amplitude applies to base.type = \"cosine\" only" --set base.amplitude=1e-6
-expect_error drag-no-settle "model.settling_drag_rate acts during settling only" --set protocol.settle_time=0.0 --set model.settling_drag_rate=50.0
+expect_error drag-no-settle "model.settling_drag_rate acts during settling and quenches only" --set protocol.settle_time=0.0 --set model.settling_drag_rate=50.0
+expect_error quench-no-drag "protocol.quench_time > 0 needs model.settling_drag_rate > 0" --set protocol.quench_time=0.5 --set model.settling_drag_rate=0.0
 expect_error tsuji-speed "model.reference_speed has no effect with model.tsuji = true" --set model.type=B --set model.tsuji=true --set model.reference_speed=0.2
 expect_error state-and-lattice "pile.spacing_factor has no effect with pile.initial_state" --set "pile.initial_state=\"$good\"" --set pile.spacing_factor=1.1
 expect_error onset-unreachable "observe.onset_distance = 50.* can never be reached" --set observe.onset_distance=50.0

@@ -3,11 +3,12 @@
 # with `grainpile run --resume`, and must end with exactly the outputs (wall times aside) of
 # an uninterrupted run with the same checkpoint positions. Then a torn checkpoint is refused
 # and the previous one, moved into place, resumes the run to the same outputs.
-# Usage: test_resume_cli.sh /path/to/grainpile verlet|arkode
+# quench: Verlet with a quench after every tilt (protocol.quench_time), killed inside a quench.
+# Usage: test_resume_cli.sh /path/to/grainpile verlet|arkode|quench
 set -euo pipefail
 
-bin=${1:?usage: test_resume_cli.sh /path/to/grainpile verlet|arkode}
-method=${2:?verlet or arkode}
+bin=${1:?usage: test_resume_cli.sh /path/to/grainpile verlet|arkode|quench}
+method=${2:?verlet, arkode or quench}
 here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -21,8 +22,13 @@ args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.
       --set checkpoint.interval=0.01 --set output.snapshots=true
       --set "observe.trajectory=[0, 40, 73]" --set observe.trajectory_interval=1e-3)  # samples at the checkpoints too
 # ARKODE cannot save its step state: it restarts every 10 ms, where its checkpoints lie.
+target=in_tilt
 if [ "$method" = verlet ]; then
   args+=(--set integrator.dt=5e-7)  # long enough in wall time to be caught inside a tilt
+elif [ "$method" = quench ]; then
+  # Tilts of 0.04 s end moving, so each is followed by a quench of up to 0.05 s.
+  args+=(--set integrator.dt=5e-7 --set protocol.tilt_start=20.0 --set protocol.quench_time=0.05)
+  target=quench
 else
   args+=(--set protocol.tilt_start=20.0 --set integrator.method=arkode --set integrator.rtol=1e-5 --set integrator.atol_position=1e-8
          --set integrator.atol_velocity=1e-5 --set integrator.restart_interval=0.01)
@@ -32,7 +38,7 @@ fi
 rows=$(grep -vc '^#' "$work/ref/trajectory.csv")
 [ "$rows" -gt 100 ] || fail "the reference run's trajectory.csv has $rows lines"
 
-# Kill the second run as soon as its checkpoint is one inside a tilt.
+# Kill the second run as soon as its checkpoint is one inside a tilt (or a quench).
 "$bin" run "${args[@]}" --out "$work/killed" > /dev/null 2>&1 &
 pid=$!
 stage=none
@@ -42,7 +48,7 @@ for _ in $(seq 1 3000); do
   if [ -f "$work/killed/checkpoint.bin" ]; then
     kill -STOP "$pid" 2>/dev/null || break
     stage=$(python3 "$here/checkpoint_tool.py" stage "$work/killed/checkpoint.bin" 2>/dev/null || echo unreadable)
-    [ "$stage" = in_tilt ] && break
+    [ "$stage" = "$target" ] && break
     kill -CONT "$pid" 2>/dev/null || break
   fi
   kill -0 "$pid" 2>/dev/null || break
@@ -50,13 +56,13 @@ for _ in $(seq 1 3000); do
 done
 kill -KILL "$pid" 2>/dev/null || true
 wait "$pid" 2>/dev/null || true
-[ "$stage" = in_tilt ] || fail "no checkpoint inside a tilt was seen before the run ended (last: $stage)"
+[ "$stage" = "$target" ] || fail "no checkpoint at $target was seen before the run ended (last: $stage)"
 status=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["status"])' "$work/killed/summary.json")
 [ "$status" = running ] || fail "a killed run's summary says $status"
 
 "$bin" run --quiet --resume "$work/killed" > "$work/resume.out" 2> "$work/resume.err" || fail "resume failed: $(cat "$work/resume.err")"
 grep -q "resuming .* from its checkpoint (" "$work/resume.err" || fail "resume did not say where it resumed: $(cat "$work/resume.err")"
-echo "ok: killed at a checkpoint inside a tilt; $(cat "$work/resume.err")"
+echo "ok: killed at a checkpoint at $target; $(cat "$work/resume.err")"
 python3 "$here/compare_runs.py" "$work/ref" "$work/killed" || fail "$method: resumed run differs from the uninterrupted one"
 
 # A torn checkpoint (cut short, as by a crash while writing it in place) is refused, exit 2,

@@ -3,8 +3,9 @@
  * Checkpoint files: a ProtocolState (tilt_protocol.hpp) with what an application needs to
  * continue its outputs, in a versioned binary file with a checksum.
  *
- * Layout (format 3; older formats are refused: format 1 had no cadence counters and no
- * integrator memory, format 2 no roughness rows and no prominent minima); integers are
+ * Layout (format 4; older formats are refused: format 1 had no cadence counters and no
+ * integrator memory, format 2 no roughness rows and no prominent minima, format 3 no
+ * quench); integers are
  * little-endian, a double is the u64 of its IEEE-754 bits (so every value round-trips
  * exactly):
  *   bytes 0-7     magic "GPCHKPT\n"
@@ -21,7 +22,7 @@
  *   u64 count, then per output file: string name, u64 size in bytes at the checkpoint
  *   the ProtocolState: u64 stage, u64 completed tilts, u64 check times, u64 arrest times,
  *     u64 checkpoint positions, u64 restart positions (passed in the stage), State, f64
- *     energy budget, the integrator's memory (u64 vector integers, f64 vector reals;
+ *     energy budget, f64 pending quench time, the integrator's memory (u64 vector integers, f64 vector reals;
  *     Integrator::save, empty for ARKODE and at stage ends), the TiltProgress (State start, u64 vectors surface and top layers, u64 rule,
  *     f64 tEnd, displacement progress: u64 next index, f64 vectors lastX, lastY, path;
  *     roughness progress: u64 next index, u64 stored, f64 vector ring, u64 row count then
@@ -44,7 +45,7 @@
 
 namespace grainpile::protocol {
 
-inline constexpr std::uint32_t kCheckpointFormat = 3;
+inline constexpr std::uint32_t kCheckpointFormat = 4;
 
 /// Size of an output file when the checkpoint was written.
 struct OutputFileSize {

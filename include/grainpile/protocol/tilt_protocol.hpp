@@ -8,6 +8,11 @@
  *      at least the minimum tilt duration), whichever comes first;
  *   3. repeat up to Theta_max; when the layer-sliding onset fires, record Theta_aval and
  *      t_aval, evolve for the post-onset time (or to t_max), and stop.
+ *   Optional quench (protocol.quench_time > 0): a tilt that reached t_max still moving is
+ *      followed, at the same Theta, by a drag stage (the settling drag) until motion is
+ *      arrested or the quench time runs out, so that the next tilt starts from rest as the
+ *      paper's "until motion is arrested" assumes. Part of the protocol (it changes the
+ *      dynamics, as the settling drag does); off by default.
  * Times within a tilt are measured from the tilt's start (State::time restarts at 0).
  *
  * Observables per tilt: surface grains and top three layers chosen from the state at the
@@ -60,6 +65,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -135,6 +141,9 @@ struct ProtocolParams {
   double checkInterval = 1e-3; ///< energies, progress, blow-up checks, stop requests [s]
   double arrestInterval = 1e-3;  ///< the arrest test, every this much stage time [s]
   double settleTime = 0.5;     ///< longest settling stage [s], >= 0 (0: no settling)
+  /// Longest quench after a tilt that reached t_max still moving [s], >= 0 (0: none): the
+  /// settling drag at the same tilt until the arrest energy or this time.
+  double quenchTime = 0.0;
   /// Checkpoint positions inside a stage every this much simulated time [s]: 0 (stage
   /// ends only) or a whole multiple of checkInterval.
   double checkpointInterval = 0.0;
@@ -170,6 +179,9 @@ struct TiltResult {
   /// tilt counts as arrested (a tilt that follows a capped, still moving one did not).
   double startKineticEnergy = 0.0;
   bool startedFromRest = false;
+  /// Simulated time of the quench (drag at the previous tilt) just before this tilt's step
+  /// [s]; 0: none (quench off, the first tilt, or the previous tilt was arrested).
+  double quenchBefore = 0.0;
   integrate::IntegratorStats work;  ///< during this tilt
   double wallSeconds = 0.0;
 };
@@ -198,8 +210,8 @@ struct RunResult {
 inline constexpr double kEnergyBudgetFactor = 10.0;
 
 /// Where the protocol stands. Stage order: Settle, then BetweenTilts / InTilt for each
-/// tilt, then Finished.
-enum class Stage : std::uint8_t { Settle = 0, BetweenTilts = 1, InTilt = 2, Finished = 3 };
+/// tilt (InTilt followed by Quench when a quench is due), then Finished.
+enum class Stage : std::uint8_t { Settle = 0, BetweenTilts = 1, InTilt = 2, Finished = 3, Quench = 4 };
 
 /// What a tilt in progress has accumulated.
 struct TiltProgress {
@@ -229,6 +241,9 @@ struct ProtocolState {
   /// The state; time within the stage; with the filtered roughness as aux in a tilt.
   State state;
   double energyBudget = 0.0;     ///< E_b of the current stage [J]
+  /// Simulated time of the quench that ended, until the next tilt records it
+  /// (TiltResult::quenchBefore) [s]; in the Quench stage, ps.state.time is its time so far.
+  double pendingQuench = 0.0;
   TiltProgress tilt;             ///< InTilt only
   RunResult result;              ///< settling result (after Settle), finished tilts, totals
 };
@@ -291,6 +306,13 @@ class TiltProtocol {
   RunResult execute(ProtocolState& ps, ProtocolSink& sink);
   /// Each returns false when the sink asked to stop (after the checkpoint there).
   bool settle(ProtocolState& ps, ProtocolSink& sink);
+  /// The quench after tilt ps.completedTilts, from its start or from where ps stands in it.
+  bool quench(ProtocolState& ps, ProtocolSink& sink);
+  enum class DragEnd { Arrested, TimeUp, Stopped };
+  /// The loop of settle() and quench(): ps.state under the drag to stageEnd or to arrest
+  /// (tested at the arrest times after the second), checks and checkpoints on the way.
+  DragEnd dragStage(ProtocolState& ps, ProtocolSink& sink, double tiltDeg, double stageEnd,
+                    integrate::IntegratorStats& work, const std::function<void()>& beforeCheckpoint);
   /// One tilt, from its start or from where ps stands inside it, to its end.
   bool runTilt(ProtocolState& ps, ProtocolSink& sink);
 

@@ -69,6 +69,7 @@ Checkpoint sample() {
   ps.state.values[3] = -0.0;
   ps.state.values[4] = std::numeric_limits<double>::denorm_min();
   ps.energyBudget = 3.25e-3;
+  ps.pendingQuench = 0.0417;
   ps.tilt.start = makeState(5, 0, 2.0);
   ps.tilt.sets.surface = {1, 3, 4};
   ps.tilt.sets.topLayers = {0, 1, 2, 3, 4};
@@ -82,6 +83,7 @@ Checkpoint sample() {
   ps.tilt.result = makeTilt(26.0);
   ps.result.settle = {0.181, true, 3.1e-10, {90500, 90501, 0}, 1.05};
   ps.result.tilts = {makeTilt(22.0), makeTilt(24.0)};
+  ps.result.tilts[1].quenchBefore = 0.125;
   ps.result.avalanche = false;
   ps.result.work = {1, 2, 3};
   ps.result.wallSeconds = 7.5;
@@ -168,6 +170,9 @@ TEST_CASE("A checkpoint round-trips every field bit for bit", "[protocol]") {
   REQUIRE(p.result.settle.work.rhsEvaluations == 90501);
   REQUIRE(p.result.tilts.size() == 2);
   REQUIRE(p.result.tilts[1].tiltDeg == 24.0);
+  REQUIRE(p.pendingQuench == 0.0417);
+  REQUIRE(p.result.tilts[0].quenchBefore == 0.0);
+  REQUIRE(p.result.tilts[1].quenchBefore == 0.125);
   REQUIRE(p.result.wallSeconds == 7.5);
 }
 
@@ -191,11 +196,11 @@ TEST_CASE("A checkpoint with a wrong checksum, a cut or another format is refuse
   }
   SECTION("another format number") {
     std::string bad = bytes;
-    bad[8] = 2;  // the format before the roughness rows were kept
-    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 2; this grainpile reads format 3 (an older format: start "
+    bad[8] = 3;  // the format before the quench
+    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 3; this grainpile reads format 4 (an older format: start "
                                                  "the run again with this grainpile)"));
-    bad[8] = 4;
-    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 4; this grainpile reads format 3"));
+    bad[8] = 5;
+    REQUIRE_THAT(messageOf(bad), Catch::Contains("has format 5; this grainpile reads format 4"));
   }
   SECTION("a configuration that does not match its hash, with a valid CRC") {
     std::string bad = bytes;

@@ -322,3 +322,78 @@ TEST_CASE("The minimum rule's settings are validated with their keys", "[protoco
   o.minimumRule.minBreathingMinima = 0;
   REQUIRE_THROWS_WITH(o.validate(), Catch::Contains("observe.minimum_breathing_count"));
 }
+
+TEST_CASE("A quench after a tilt that ended moving starts the next tilt from rest, and resumes bitwise", "[protocol]") {
+  for (IntegratorKind kind : {IntegratorKind::Verlet, IntegratorKind::Arkode}) {
+    CAPTURE(kind == IntegratorKind::Verlet ? "verlet" : "arkode");
+    // Tilts of 0.03 s below the slide (none can end by arrest: min_time 0.01 s, and the
+    // tilt step sets the pile ringing), so every tilt but the last is followed by a quench.
+    Setup setup(kind);
+    setup.protocol.tiltStartDeg = 4.0;
+    setup.protocol.tiltMaxDeg = 16.0;
+    Recorder plain;
+    const RunResult without = setup.make().run(plain);
+    REQUIRE(without.tilts.size() == 3);
+    for (std::size_t k = 1; k < without.tilts.size(); ++k) {
+      CAPTURE(k);
+      REQUIRE_FALSE(without.tilts[k - 1].arrested);
+      REQUIRE_FALSE(without.tilts[k].startedFromRest);  // the control: without a quench, never from rest
+      REQUIRE(without.tilts[k].quenchBefore == 0.0);
+    }
+    setup.protocol.quenchTime = 0.5;
+    Recorder whole;
+    const RunResult with = setup.make().run(whole);
+    REQUIRE(with.tilts.size() == 3);
+    REQUIRE(with.tilts[0].quenchBefore == 0.0);
+    REQUIRE_FALSE(with.tilts[0].arrested);
+    for (std::size_t k = 1; k < with.tilts.size(); ++k) {
+      CAPTURE(k, with.tilts[k - 1].arrested);
+      if (with.tilts[k - 1].arrested) {  // a tilt that came to rest by itself needs no quench
+        REQUIRE(with.tilts[k].quenchBefore == 0.0);
+        continue;
+      }
+      // The drag (100 1/s) takes the ringing pile to the arrest energy in well under 0.5 s.
+      REQUIRE(with.tilts[k].quenchBefore >= 2 * setup.protocol.arrestInterval);
+      REQUIRE(with.tilts[k].quenchBefore < setup.protocol.quenchTime);
+      REQUIRE(with.tilts[k].startedFromRest);
+    }
+    REQUIRE(with.tilts[1].startKineticEnergy < without.tilts[1].startKineticEnergy);
+    // The first tilt is the same run until its end: the quench acts between tilts only.
+    REQUIRE(with.tilts[0].duration == without.tilts[0].duration);
+    REQUIRE(with.tilts[0].finalKineticEnergy == without.tilts[0].finalKineticEnergy);
+    // Resume from a position inside a quench and from the stage end after it.
+    std::vector<std::size_t> picks;
+    for (std::size_t k = 0; k < whole.checkpoints.size(); ++k)
+      if (whole.checkpoints[k].first.stage == Stage::Quench) {
+        picks.push_back(k);
+        if (k + 1 < whole.checkpoints.size()) picks.push_back(k + 1);
+        break;
+      }
+    REQUIRE(picks.size() == 2);
+    REQUIRE(whole.checkpoints[picks[1]].first.stage != Stage::InTilt);
+    for (std::size_t k : picks) {
+      CAPTURE(k);
+      const auto& [ps, count] = whole.checkpoints[k];
+      Recorder rest;
+      const RunResult resumed = setup.make().resume(ps, rest);
+      REQUIRE(rest.rows.size() == whole.rows.size() - count);
+      for (std::size_t r = 0; r < rest.rows.size(); ++r) REQUIRE(rest.rows[r] == whole.rows[count + r]);
+      REQUIRE(resumed.tilts.size() == with.tilts.size());
+      for (std::size_t t = 0; t < with.tilts.size(); ++t) REQUIRE(resumed.tilts[t].quenchBefore == with.tilts[t].quenchBefore);
+    }
+    // A quench checkpoint does not resume a run without a quench.
+    ProtocolState inQuench = whole.checkpoints[picks[0]].first;
+    setup.protocol.quenchTime = 0.0;
+    Recorder refused;
+    REQUIRE_THROWS_WITH(setup.make().resume(inQuench, refused), Catch::Contains("protocol.quench_time = 0"));
+  }
+}
+
+TEST_CASE("A quench needs the settling drag and a time of at least 0", "[protocol]") {
+  Setup setup(IntegratorKind::Verlet);
+  setup.protocol.quenchTime = 0.1;
+  setup.model.settlingDragRate = 0.0;
+  REQUIRE_THROWS_WITH(setup.make(), Catch::Contains("protocol.quench_time > 0 needs model.settling_drag_rate > 0"));
+  setup.protocol.quenchTime = -1.0;
+  REQUIRE_THROWS_WITH(setup.protocol.validate(), Catch::Contains("protocol.quench_time"));
+}
