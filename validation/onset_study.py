@@ -119,7 +119,8 @@ def run_point(exe, work, model, spread, seeds, jobs, log, out=None, extra=None):
     rc = subprocess.call(cmd)
     wall = time.time() - start
     with open(log, "a") as f:
-        f.write(f"{model} spread {spread} seeds={seeds} jobs={jobs} wall={wall:.1f}s exit={rc}\n")
+        f.write(f"[{Path(out).relative_to(work) if Path(out).is_relative_to(work) else out}] "
+                f"{model} spread {spread} seeds={seeds} jobs={jobs} wall={wall:.1f}s exit={rc}\n")
     print(f"== model {model} spread {spread}: {seeds} seeds, exit {rc}, {wall:.1f} s wall", flush=True)
     return rc
 
@@ -433,9 +434,9 @@ def report_epoch(work, gp, figures):
             plot_epoch(all_seeds, figures, figure, what)
             if not key:
                 plot_w_tilts(all_seeds, gp, figures)
-                plot_t_aval(all_seeds, figures, "t_aval.png")
+                plot_t_aval(all_seeds, figures, "t_aval.png", what)
             elif key == "rest":
-                plot_t_aval(all_seeds, figures, "t_aval_rest.png")
+                plot_t_aval(all_seeds, figures, "t_aval_rest.png", what)
     return lines
 
 
@@ -519,7 +520,7 @@ def plot_w_tilts(all_seeds, gp, out):
         print(f"wrote {path}")
 
 
-def plot_t_aval(all_seeds, out, name):
+def plot_t_aval(all_seeds, out, name, what):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -536,7 +537,7 @@ def plot_t_aval(all_seeds, out, name):
         ax.set_ylabel("seeds")
         ax.set_title(f"model {model}, spread {spread}, {len(seeds)} seeds", fontsize=9)
         ax.legend(fontsize=7)
-    fig.suptitle(stamp(all_seeds), fontsize=8)
+    fig.suptitle(f"t_aval and t_detect in the avalanche tilt: {what}\n" + stamp(all_seeds), fontsize=8)
     fig.tight_layout()
     path = out / name
     fig.savefig(path, dpi=110)
@@ -565,24 +566,26 @@ def report(args, work):
             lines.append(f"- t_aval: median {statistics.median(ta):.3f} s, range {min(ta):.3f}-{max(ta):.3f} s, "
                          f"{sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} of {len(ta)} in 0.05-0.075 s")
     cmp = []
-    for model in MODELS:
-        verlet = members(Path(work) / "verlet" / model)
+    for model, sub in (("A", "A"), ("B", "B"), ("A eta 0.5", "A0.5")):
+        verlet = members(Path(work) / "verlet" / sub)
         if not verlet:
             continue
         try:
-            arkode = seeds_upto(members(point_dir(work, model, chosen_spread(work, model))), VERLET_SEEDS)
+            arkode_dir = Path(work) / "eta0.5" if sub == "A0.5" else point_dir(work, model, chosen_spread(work, model))
+            arkode = seeds_upto(members(arkode_dir), VERLET_SEEDS)
         except SystemExit:
             continue
         for name, ms in (("ARKODE rtol 1e-6", arkode), ("Verlet dt 2e-6 s", verlet)):
             slid = [m for m in ms if m.theta is not None]
             ta = [m.tilt(m.theta)["t_aval_s"] for m in slid]
+            inside = sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])
             cmp.append(f"| {model} | {name} | {len(ms)} | {fmt(mean_sd([m.theta for m in slid]), 2)} | "
-                       f"{statistics.median(ta):.3f} ({min(ta):.3f}-{max(ta):.3f}) | "
+                       f"{statistics.median(ta):.3f} ({min(ta):.3f}-{max(ta):.3f}) | {inside} | "
                        f"{statistics.median(m.summary['wall_s'] for m in ms):.0f} |")
     if cmp:
         lines += ["", "## Verlet against ARKODE on the chosen preparations (seeds 1-8)", "",
-                  "| model | integrator | seeds | Theta_aval [deg] | t_aval median (range) [s] | wall per member, median [s] |",
-                  "|---|---|---|---|---|---|"] + cmp
+                  "| model | integrator | seeds | Theta_aval [deg] | t_aval median (range) [s] | t_aval in 0.05-0.075 s | wall per member, median [s] |",
+                  "|---|---|---|---|---|---|---|"] + cmp
     timings = Path(work) / "timings.txt"
     if timings.is_file():
         lines += ["", "## Wall time of the ensembles (2 cores shared with builds and other jobs)", "", "```",

@@ -539,6 +539,23 @@ def md_cell(text):
     return str(text).replace("|", "/")
 
 
+README = HERE / "README.md"
+BEGIN, END = "<!-- paper_table.py: begin (generated; do not edit) -->", "<!-- paper_table.py: end -->"
+
+
+def splice_readme(block):
+    """Replaces the text between the markers in validation/README.md by block (lines)."""
+    text = README.read_text()
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"error: {README} lacks the markers {BEGIN!r} and {END!r}")
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    tmp = README.with_suffix(".md.tmp")
+    tmp.write_text(head + BEGIN + "\n" + "\n".join(block) + "\n" + END + tail)
+    tmp.replace(README)
+    print(f"wrote the table into {README}")
+
+
 def write_outputs(rows, info, out, figures):
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# The paper's table (generated)", "",
@@ -562,6 +579,12 @@ def write_outputs(rows, info, out, figures):
         lines += ["", "Figures: " + ", ".join(f"[{p.name}]({p.name})" for p in figures)]
     text = "\n".join(lines) + "\n"
     (out / "paper_table.md").write_text(text)
+    if out.resolve() == RESULTS.resolve():  # the default output: the table into validation/README.md too
+        start = lines.index("Ensembles:")
+        end = next(k for k in range(start, len(lines)) if lines[k].startswith("| ")) 
+        while end < len(lines) and lines[end].startswith("|"):
+            end += 1
+        splice_readme(lines[start:end])
     with open(out / "paper_table.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["id"] + cols)

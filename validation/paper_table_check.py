@@ -92,6 +92,17 @@ def main():
         check([r["cell"] for r in csv_rows] == [r["cell"] for r in rows], "the CSV has the table's rows")
         for name in ("fig1a.png", "fig1b.png", "fig1c.png", "fig3a.png", "fig3b.png"):
             check((out / name).is_file() and (out / name).stat().st_size > 1000, f"figure {name}")
+        # The table goes into validation/README.md between its markers (here into a copy).
+        sys.path.insert(0, str(HERE))
+        import paper_table
+        readme = tmp / "README.md"
+        readme.write_text(f"intro\n{paper_table.BEGIN}\nold table\n{paper_table.END}\nafter\n")
+        paper_table.README = readme
+        paper_table.splice_readme(["Ensembles:", "", "| a | b |"])
+        check(readme.read_text() == f"intro\n{paper_table.BEGIN}\nEnsembles:\n\n| a | b |\n{paper_table.END}\nafter\n",
+              "the table replaces the text between the README's markers, nothing else")
+        real = (HERE / "README.md").read_text()
+        check(paper_table.BEGIN in real and paper_table.END in real, "validation/README.md has the markers")
     if failures:
         print(f"{len(failures)} checks failed")
         sys.exit(1)
