@@ -7,15 +7,18 @@ namespace grainpile::app {
 // The paper-* presets: the paper's pile (layers 300/298/300/298 in the paper's box of 300
 // sigma) and protocol. The disordered ones use the preparation that the preparation map on
 // that box (validation/onset_study.py, validation/results/onset/onset_study.md) found closest
-// to the paper's angles, with the integrator the map was measured with; the -lattice ones
+// to the paper's angles, with ARKODE DP45 at the loosest tolerance that reproduces the
+// Verlet statistics there (the onset study's tolerance study, docs/performance.md "Which
+// integrator the presets use"); the -lattice ones
 // are the paper read literally (the touching lattice, Verlet at the paper's step), which
 // slides at about 30 degrees.
 namespace {
 
-/// The paper's pile, disordered by a size spread (the map's preparation), and the protocol
-/// and integrator the map was measured with: the [pile], [protocol] and [integrator] tables
-/// of the disordered paper-* presets. modelTable: their [model] table.
-std::string disorderedPaperPile(const std::string& comment, const std::string& modelTable, const std::string& spread) {
+/// The paper's pile, disordered by a size spread (the map's preparation), the map's protocol
+/// and ARKODE at the model's tolerance (the tolerance study): the [pile], [protocol] and
+/// [integrator] tables of the disordered paper-* presets. modelTable: their [model] table.
+std::string disorderedPaperPile(const std::string& comment, const std::string& modelTable, const std::string& spread,
+                                const std::string& rtol) {
   return comment + modelTable + "settling_drag_rate = 100.0\n[pile]\nsize_spread = " + spread + R"(
 spacing_factor = 1.02
 displacement_amplitude = 1.5e-5
@@ -25,8 +28,7 @@ tilt_start = 7.0
 tilt_max = 35.0
 [integrator]
 method = "arkode"
-rtol = 1e-6
-)";
+rtol = )" + rtol + "\n";
 }
 
 }  // namespace
@@ -36,14 +38,17 @@ const std::map<std::string, std::string>& presets() {
       {"paper-A", disorderedPaperPile(R"(
 # Model A, eta 0.95, the paper's pile with radii uniform in r (1 +- 0.03): the preparation
 # of the map closest to the paper's 17 degrees (validation/results/onset/onset_study.md).
-)", "[model]\ntype = \"A\"\neta = 0.95\n", "0.03")},
+# ARKODE rtol 1e-4: the loosest tolerance that gave model A the Verlet statistics there.
+)", "[model]\ntype = \"A\"\neta = 0.95\n", "0.03", "1e-4")},
       {"paper-A-eta0.5", disorderedPaperPile(R"(
-# Model A with eta 0.5 on paper-A's preparation (radii uniform in r (1 +- 0.03)).
-)", "[model]\ntype = \"A\"\neta = 0.5\n", "0.03")},
+# Model A with eta 0.5 on paper-A's preparation (radii uniform in r (1 +- 0.03)), and
+# paper-A's ARKODE rtol 1e-4 (the tolerance study ran model A at eta 0.95).
+)", "[model]\ntype = \"A\"\neta = 0.5\n", "0.03", "1e-4")},
       {"paper-B", disorderedPaperPile(R"(
 # Model B, e = 0.75, the paper's pile with radii uniform in r (1 +- 0.05): the preparation
 # of the map closest to the paper's 18 degrees (validation/results/onset/onset_study.md).
-)", "[model]\ntype = \"B\"\nrestitution = 0.75\n", "0.05")},
+# ARKODE rtol 1e-5: the loosest tolerance that gave model B the Verlet statistics there.
+)", "[model]\ntype = \"B\"\nrestitution = 0.75\n", "0.05", "1e-5")},
       {"paper-A-lattice", R"(
 # Model A, eta 0.95, the paper read literally: the touching lattice of equal disks, Verlet
 # at the paper's dt = 1e-7 s. Slides at about 30 degrees, not the paper's 17.

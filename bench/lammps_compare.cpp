@@ -77,6 +77,9 @@ Setup makeSetup(ModelType type, bench::PileSize size) {
 
 std::unique_ptr<model::System> makeSystem(const Setup& s, double gravity) {
   ModelParams p = s.params;
+  // Model B's dashpot is calibrated at v_ref = sqrt(g sigma) by default: keep the run's
+  // v_ref when the check switches gravity off, so that both compute the same law.
+  if (p.hertz.referenceSpeed <= 0) p.hertz.referenceSpeed = std::sqrt(p.gravity * 2 * p.grain.radius);
   p.gravity = gravity;
   auto sys = std::make_unique<model::System>(p, s.pile);
   sys->setTilt(bench::kSettleTiltDeg * M_PI / 180.0);

@@ -7,7 +7,8 @@ time t_aval and the roughness minimum t_W behave as the paper says.
     /usr/bin/python3 validation/onset_study.py report [--build build] [--work DIR]
 
 STUDY is map (the preparation map), epoch (the chosen preparation at EPOCH_SEEDS seeds), rest
-(the same with a quench before every tilt, so that each starts from rest) or verlet (the chosen preparations with Verlet, dt = 2e-6 s, VERLET_SEEDS seeds, model A at eta 0.95
+(the same with a quench before every tilt, so that each starts from rest), tolerance (ARKODE
+at looser tolerances, for the presets' default) or verlet (the chosen preparations with Verlet, dt = 2e-6 s, VERLET_SEEDS seeds, model A at eta 0.95
 and 0.5 and model B, for the paper's table); default map and epoch, in that order. `run` launches `grainpile ensemble` per point (resumable: run
 the same command again to continue); `report` reads the member runs and writes
 validation/results/onset/ (tables in Markdown and CSV, figures).
@@ -43,6 +44,14 @@ Everything below is fixed before any of these runs was looked at:
   time, with the settling drag of 100 1/s), everything else as the epoch study; reported
   with the same statistics, for the avalanche tilts that started from rest beside all of
   them.
+- The tolerance study (issue "Time to answer", fixed before its runs): the chosen
+  preparations at VERLET_SEEDS seeds with ARKODE DP45 at rtol 1e-5 and 1e-4 (WORK/tol/
+  {A,B}/rtol{R}), beside the epoch study's rtol 1e-6 (its seeds 1-VERLET_SEEDS) and the
+  Verlet ensembles. A tolerance reproduces the Verlet statistics of a model when, for
+  Theta_aval, t_aval and t_W (seeds where the rule finds one), its ensemble mean lies
+  within one Verlet seed sd of Verlet's mean, and it slid in every seed. The presets' default
+  per model is the loosest tolerance that does; its cost is the median wall time and the
+  mean force evaluations per member.
 - The superposed epoch: Delta W(t) = (W(t) - W(t_aval)) / N' (per top-layer grain, in
   sigma) against t - t_aval in [-0.15, 0.1] s, averaged over the seeds that have the
   time, with a 95 % bootstrap band over seeds (2000 resamples, seed 1); the control is the
@@ -93,6 +102,7 @@ EPOCH_SEEDS = 16
 ETA05_SEEDS = 8
 VERLET_SEEDS = 8
 VERLET = {"integrator.method": "verlet", "integrator.dt": "2e-6"}
+TOLERANCES = ["1e-5", "1e-4"]  # the tolerance study (rtol 1e-6 is the epoch study's)
 REST = {"protocol.quench_time": "0.5"}  # the rest study: a quench of at most the settling time
 JITTER = "1.5e-5"  # the quick preset's displacement amplitude [m], every spread
 EPOCH_WINDOW = (-0.15, 0.1)
@@ -544,6 +554,60 @@ def plot_t_aval(all_seeds, out, name, what):
     print(f"wrote {path}")
 
 
+def report_tolerance(work, gp):
+    """The tolerance study: per model the Verlet ensemble, ARKODE at rtol 1e-6 (the epoch
+    study's seeds 1-VERLET_SEEDS) and at TOLERANCES, the rule of the docstring, and the
+    default it picks."""
+    lines = []
+    for model in ("A", "B"):
+        verlet = members(Path(work) / "verlet" / model)
+        if not verlet:
+            continue
+        spread = chosen_spread(work, model)
+        sets = [("Verlet dt 2e-6 s", None, verlet),
+                ("ARKODE DP45 rtol 1e-6", "1e-6", seeds_upto(members(point_dir(work, model, spread)), VERLET_SEEDS))]
+        sets += [(f"ARKODE DP45 rtol {r}", r, members(Path(work) / "tol" / model / f"rtol{r}")) for r in TOLERANCES]
+
+        def stats(ms):
+            slid = [m for m in ms if m.theta is not None]
+            seeds = [Seed(m, gp, sigma_of(m)) for m in slid]
+            tw = [s.tw[("aval", "W")]["time"] for s in seeds if s.tw[("aval", "W")] is not None]
+            return {"n": len(ms), "slid": len(slid), "theta": mean_sd([s.theta for s in seeds]),
+                    "t_aval": mean_sd([s.t_aval for s in seeds]), "t_W": mean_sd(tw),
+                    "wall": statistics.median(m.summary["wall_s"] for m in ms) if ms else None,
+                    "rhs": statistics.fmean(m.summary["work"]["rhs_evaluations"] for m in ms) if ms else None}
+        ref = stats(verlet)
+        lines += [f"### Model {model}, size spread {spread}, seeds 1-{VERLET_SEEDS}", "",
+                  "| integrator | members | slid | Theta_aval [deg] | t_aval [s] | t_W [s] (seeds with one) | "
+                  "force evaluations per member | wall per member, median [s] | reproduces Verlet? |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        passing = []
+        for name, rtol, ms in sets:
+            if not ms:
+                lines.append(f"| {name} | 0 | | | | | | | not run |")
+                continue
+            st = stats(ms)
+            verdict = ""
+            if rtol is not None:
+                checks = []
+                for key in ("theta", "t_aval", "t_W"):
+                    (m, _, n), (rm, rsd, rn) = st[key], ref[key]
+                    ok = m is not None and rm is not None and abs(m - rm) <= rsd
+                    checks.append(ok)
+                ok = all(checks) and st["slid"] == st["n"] and st["n"] == VERLET_SEEDS
+                verdict = "yes" if ok else "no (" + ", ".join(
+                    k for k, c in zip(("Theta_aval", "t_aval", "t_W"), checks) if not c) + ")"
+                if ok:
+                    passing.append(float(rtol))
+            lines.append(f"| {name} | {st['n']} | {st['slid']} | {fmt(st['theta'])} | {fmt(st['t_aval'], 3)} | "
+                         f"{fmt(st['t_W'], 3)} | {st['rhs']:.3g} | {st['wall']:.0f} | {verdict or '(the reference)'} |")
+        lines.append("")
+        lines.append(f"Rule (docstring): the loosest tolerance that reproduces Verlet: "
+                     + (f"**rtol {max(passing):g}**" if passing else "none of those run") + ".")
+        lines.append("")
+    return lines
+
+
 def report(args, work):
     RESULTS.mkdir(parents=True, exist_ok=True)
     lines = ["# Onset study (generated by validation/onset_study.py report; do not edit)", "",
@@ -555,6 +619,13 @@ def report(args, work):
         lines += ["", "## The chosen preparations: angle, onset time, roughness minimum", ""] + epoch
     except SystemExit as e:
         lines += ["", f"Epoch study not reported: {e}"]
+    try:
+        gp = load_module(args.build)
+        tol = report_tolerance(work, gp)
+        if tol:
+            lines += ["", "## The tolerance study: which ARKODE tolerance reproduces the Verlet statistics", ""] + tol
+    except SystemExit as e:
+        lines += ["", f"Tolerance study not reported: {e}"]
     eta = members(Path(work) / "eta0.5")
     if eta:
         slid = [m for m in eta if m.theta is not None]
@@ -624,6 +695,12 @@ def main():
                 for model in ("B", "A"):
                     status = status or run_point(exe, work, model, chosen_spread(work, model), EPOCH_SEEDS, args.jobs,
                                                  log, out=Path(work) / "rest" / model, extra=REST)
+            elif study == "tolerance":
+                for rtol in TOLERANCES:
+                    for model in ("B", "A"):
+                        status = status or run_point(exe, work, model, chosen_spread(work, model), VERLET_SEEDS,
+                                                     args.jobs, log, out=Path(work) / "tol" / model / f"rtol{rtol}",
+                                                     extra={"integrator.rtol": rtol})
             elif study == "verlet":
                 # The chosen preparations again with Verlet at the statistics study's step
                 # (dt = 2e-6 s, which gave the statistics of 1e-7 s there), for the table's
@@ -635,7 +712,7 @@ def main():
                 status = status or run_point(exe, work, "A", chosen_spread(work, "A"), VERLET_SEEDS, args.jobs, log,
                                              out=Path(work) / "verlet" / "A0.5", extra={**VERLET, "model.eta": "0.5"})
             else:
-                raise SystemExit(f"error: unknown study {study!r} (map, epoch, rest, verlet)")
+                raise SystemExit(f"error: unknown study {study!r} (map, epoch, rest, tolerance, verlet)")
         return status
     return report(args, work)
 
