@@ -111,6 +111,18 @@ struct Setup {
   TiltProtocol make() const { return TiltProtocol(model, pile, protocol, observe, integrator); }
 };
 
+/// Resumes from the k-th checkpoint of `whole` and requires the rest of its rows bitwise;
+/// returns the resumed run's result.
+RunResult requireResumesBitwise(const Setup& setup, const Recorder& whole, std::size_t k) {
+  CAPTURE(k);
+  const auto& [ps, count] = whole.checkpoints[k];
+  Recorder rest;
+  const RunResult resumed = setup.make().resume(ps, rest);
+  REQUIRE(rest.rows.size() == whole.rows.size() - count);
+  for (std::size_t r = 0; r < rest.rows.size(); ++r) REQUIRE(rest.rows[r] == whole.rows[count + r]);
+  return resumed;
+}
+
 }  // namespace
 
 TEST_CASE("A run resumed from any checkpoint delivers bitwise what the uninterrupted run did", "[protocol]") {
@@ -145,12 +157,7 @@ TEST_CASE("A run resumed from any checkpoint delivers bitwise what the uninterru
         break;
       }
     for (std::size_t k : picks) {
-      CAPTURE(k);
-      const auto& [ps, count] = whole.checkpoints[k];
-      Recorder rest;
-      const RunResult resumed = setup.make().resume(ps, rest);
-      REQUIRE(rest.rows.size() == whole.rows.size() - count);
-      for (std::size_t r = 0; r < rest.rows.size(); ++r) REQUIRE(rest.rows[r] == whole.rows[count + r]);
+      const RunResult resumed = requireResumesBitwise(setup, whole, k);
       REQUIRE(resumed.tilts.size() == full.tilts.size());
       REQUIRE(resumed.work.steps == full.work.steps);
       REQUIRE(resumed.avalanche == full.avalanche);
@@ -372,12 +379,7 @@ TEST_CASE("A quench after a tilt that ended moving starts the next tilt from res
     REQUIRE(picks.size() == 2);
     REQUIRE(whole.checkpoints[picks[1]].first.stage != Stage::InTilt);
     for (std::size_t k : picks) {
-      CAPTURE(k);
-      const auto& [ps, count] = whole.checkpoints[k];
-      Recorder rest;
-      const RunResult resumed = setup.make().resume(ps, rest);
-      REQUIRE(rest.rows.size() == whole.rows.size() - count);
-      for (std::size_t r = 0; r < rest.rows.size(); ++r) REQUIRE(rest.rows[r] == whole.rows[count + r]);
+      const RunResult resumed = requireResumesBitwise(setup, whole, k);
       REQUIRE(resumed.tilts.size() == with.tilts.size());
       for (std::size_t t = 0; t < with.tilts.size(); ++t) REQUIRE(resumed.tilts[t].quenchBefore == with.tilts[t].quenchBefore);
     }
