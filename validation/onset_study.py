@@ -51,7 +51,12 @@ Everything below is fixed before any of these runs was looked at:
   Theta_aval, t_aval and t_W (seeds where the rule finds one), its ensemble mean lies
   within one Verlet seed sd of Verlet's mean, and it slid in every seed. The presets' default
   per model is the loosest tolerance that does; its cost is the median wall time and the
-  mean force evaluations per member.
+  mean force evaluations per member. Added after the DP45 runs had shown that the
+  tolerance barely changes their cost (the steps sit at integrator.max_step), before any
+  run of it: the table BOGACKI_SHAMPINE_4_2_3 (3 force evaluations a step against DP45's 6)
+  at rtol 1e-5 and 1e-4 (WORK/tol/{A,B}/bs3-rtol{R}), judged by the same criteria; the
+  default is then, of the configurations that reproduce Verlet, the one with the fewest
+  force evaluations per member.
 - The superposed epoch: Delta W(t) = (W(t) - W(t_aval)) / N' (per top-layer grain, in
   sigma) against t - t_aval in [-0.15, 0.1] s, averaged over the seeds that have the
   time, with a 95 % bootstrap band over seeds (2000 resamples, seed 1); the control is the
@@ -103,6 +108,7 @@ ETA05_SEEDS = 8
 VERLET_SEEDS = 8
 VERLET = {"integrator.method": "verlet", "integrator.dt": "2e-6"}
 TOLERANCES = ["1e-5", "1e-4"]  # the tolerance study (rtol 1e-6 is the epoch study's)
+BS3 = "BOGACKI_SHAMPINE_4_2_3"  # the tolerance study's second table
 REST = {"protocol.quench_time": "0.5"}  # the rest study: a quench of at most the settling time
 JITTER = "1.5e-5"  # the quick preset's displacement amplitude [m], every spread
 EPOCH_WINDOW = (-0.15, 0.1)
@@ -567,6 +573,7 @@ def report_tolerance(work, gp):
         sets = [("Verlet dt 2e-6 s", None, verlet),
                 ("ARKODE DP45 rtol 1e-6", "1e-6", seeds_upto(members(point_dir(work, model, spread)), VERLET_SEEDS))]
         sets += [(f"ARKODE DP45 rtol {r}", r, members(Path(work) / "tol" / model / f"rtol{r}")) for r in TOLERANCES]
+        sets += [(f"ARKODE BS3 rtol {r}", r, members(Path(work) / "tol" / model / f"bs3-rtol{r}")) for r in TOLERANCES]
 
         def stats(ms):
             slid = [m for m in ms if m.theta is not None]
@@ -598,12 +605,15 @@ def report_tolerance(work, gp):
                 verdict = "yes" if ok else "no (" + ", ".join(
                     k for k, c in zip(("Theta_aval", "t_aval", "t_W"), checks) if not c) + ")"
                 if ok:
-                    passing.append(float(rtol))
+                    passing.append((st["rhs"], name))
             lines.append(f"| {name} | {st['n']} | {st['slid']} | {fmt(st['theta'])} | {fmt(st['t_aval'], 3)} | "
                          f"{fmt(st['t_W'], 3)} | {st['rhs']:.3g} | {st['wall']:.0f} | {verdict or '(the reference)'} |")
         lines.append("")
-        lines.append(f"Rule (docstring): the loosest tolerance that reproduces Verlet: "
-                     + (f"**rtol {max(passing):g}**" if passing else "none of those run") + ".")
+        dp45 = [name for _, name in passing if "DP45" in name]
+        lines.append("Rule (docstring): the loosest DP45 tolerance that reproduces Verlet: "
+                     + (f"**{max(dp45, key=lambda n: float(n.split()[-1]))}**" if dp45 else "none") + "; "
+                     "with the second table (added before its runs): of the configurations that reproduce Verlet, "
+                     "the fewest force evaluations per member: " + (f"**{min(passing)[1]}**" if passing else "none") + ".")
         lines.append("")
     return lines
 
@@ -696,11 +706,13 @@ def main():
                     status = status or run_point(exe, work, model, chosen_spread(work, model), EPOCH_SEEDS, args.jobs,
                                                  log, out=Path(work) / "rest" / model, extra=REST)
             elif study == "tolerance":
-                for rtol in TOLERANCES:
-                    for model in ("B", "A"):
-                        status = status or run_point(exe, work, model, chosen_spread(work, model), VERLET_SEEDS,
-                                                     args.jobs, log, out=Path(work) / "tol" / model / f"rtol{rtol}",
-                                                     extra={"integrator.rtol": rtol})
+                for table, prefix in (("DORMAND_PRINCE_7_4_5", "rtol"), (BS3, "bs3-rtol")):
+                    for rtol in TOLERANCES:
+                        for model in ("B", "A"):
+                            status = status or run_point(exe, work, model, chosen_spread(work, model), VERLET_SEEDS,
+                                                         args.jobs, log, out=Path(work) / "tol" / model / f"{prefix}{rtol}",
+                                                         extra={"integrator.rtol": rtol,
+                                                                **({"integrator.table": table} if table == BS3 else {})})
             elif study == "verlet":
                 # The chosen preparations again with Verlet at the statistics study's step
                 # (dt = 2e-6 s, which gave the statistics of 1e-7 s there), for the table's
