@@ -20,7 +20,7 @@ find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode nvecserial)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(GSL 2.7 REQUIRED)
 # toml++ (libtomlplusplus-dev) reads the configuration. Its header-only form is compiled into
-# apps/config.cpp, so the package's shared library (tomlplusplus::tomlplusplus, built with
+# apps/config_toml.cpp, so the package's shared library (tomlplusplus::tomlplusplus, built with
 # TOML_HEADER_ONLY=0) is not linked: the fuzz build instruments the parser with the rest.
 find_package(tomlplusplus 3.3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
