@@ -85,11 +85,10 @@ class Reader {
     RunConfig c;
     for (const KeySpec& spec : schema()) {
       const Node* v = findIn(root_, spec.key);
-      if (spec.model && *spec.model != c.model.type) {
+      if (!spec.forModel(c.model.type)) {
         if (v) {
-          const bool forA = *spec.model == ModelType::A;
-          throw ConfigError(spec.key + " applies to model " + (forA ? "A" : "B") + " only (model.type = \"" +
-                            (forA ? "B" : "A") + "\")");
+          throw ConfigError(spec.key + " applies to model" + (spec.models.size() > 1 ? "s " : " ") + spec.modelsText() +
+                            " only (model.type = \"" + modelName(c.model.type) + "\")");
         }
         continue;
       }
@@ -217,7 +216,7 @@ void checkCombinations(const Reader& r, const RunConfig& c) {
     refuse("integrator.threads", "= 2 needs pile.order = \"x\": numbered layer by layer, the two threads' grains interleave along every layer and the step runs about 2 times slower than with one thread");
   if (c.model.base.type == BaseType::ImmobileRow && r.userSet("base.amplitude"))
     refuse("base.amplitude", "applies to base.type = \"cosine\" only (it is \"row\")");
-  if (c.model.type == ModelType::B && c.model.hertz.tsujiDamping && r.userSet("model.reference_speed"))
+  if (hertzian(c.model.type) && c.model.hertz.tsujiDamping && r.userSet("model.reference_speed"))
     refuse("model.reference_speed", "has no effect with model.tsuji = true (Tsuji damping gives the same restitution at every speed)");
   if (c.protocol.settleTime == 0 && c.protocol.quenchTime == 0 && c.model.settlingDragRate > 0 &&
       r.userSet("model.settling_drag_rate"))

@@ -14,10 +14,10 @@ namespace {
 /// The built-in default; where it depends on the model, both.
 std::string defaultText(const KeySpec& spec) {
   if (&spec == findKey("model.type")) return formatValue(spec.get(RunConfig{}));
-  if (spec.model) return formatValue(builtInDefault(spec, *spec.model));
+  if (!spec.models.empty()) return formatValue(builtInDefault(spec, spec.models.front()));
   const std::string a = formatValue(builtInDefault(spec, ModelType::A));
   const std::string b = formatValue(builtInDefault(spec, ModelType::B));
-  return a == b ? a : a + " (model A), " + b + " (model B)";
+  return a == b ? a : a + " (model A), " + b + " (models B, C)";
 }
 
 /// A literal '|' would end a Markdown table cell.

@@ -51,6 +51,12 @@ const std::map<std::string, std::string>& presets() {
 # ARKODE DORMAND_PRINCE_7_4_5 at rtol 1e-5: of the configurations that gave model B the
 # Verlet statistics there, the one with the fewest force evaluations (the tolerance study).
 )", "[model]\ntype = \"B\"\nrestitution = 0.75\n", "0.05", "DORMAND_PRINCE_7_4_5", "1e-5")},
+      {"paper-C", disorderedPaperPile(R"(
+# Model C: model B's pile and normal law (e = 0.75, radii uniform in r (1 +- 0.05)) with
+# Coulomb friction mu = 0.3 at every contact and rotation (docs/physics.md "Model C"). mu 0.3
+# is a choice, of the order of glass on glass; the friction study (validation/README.md)
+# runs mu 0 to 0.5. ARKODE DORMAND_PRINCE_7_4_5 at rtol 1e-5, as paper-B.
+)", "[model]\ntype = \"C\"\nrestitution = 0.75\nfriction = 0.3\n", "0.05", "DORMAND_PRINCE_7_4_5", "1e-5")},
       {"paper-A-lattice", R"(
 # Model A, eta 0.95, the paper read literally: the touching lattice of equal disks, Verlet
 # at the paper's dt = 1e-7 s. Slides at about 30 degrees, not the paper's 17.

@@ -137,8 +137,8 @@ KeySpec intList(std::string key, Ref ref, std::string unit, Range range, std::st
   return k;
 }
 
-KeySpec onlyFor(ModelType type, KeySpec k) {
-  k.model = type;
+KeySpec onlyFor(std::vector<ModelType> types, KeySpec k) {
+  k.models = std::move(types);
   return k;
 }
 
@@ -147,14 +147,15 @@ std::vector<KeySpec> buildSchema() {
   using observe::SurfaceRule;
   using protocol::IntegratorKind;
   using protocol::RoughnessSignal;
-  const ModelType A = ModelType::A, B = ModelType::B;
+  const ModelType A = ModelType::A, B = ModelType::B, C = ModelType::C;
   std::vector<KeySpec> s;
   s.push_back(integer("seed", FIELD(seed), integers(0, kMaxSeed),
                       "seeds every random choice (preparation); same seed, same numbers; 63-bit, so that every seed reads back as given"));
 
   // [model], [grain], [base]: the System's ModelParams.
-  s.push_back(choice("model.type", FIELD(model.type), std::vector<std::pair<std::string, ModelType>>{{"A", A}, {"B", B}},
-                     "A: exp-6 repulsion, dissipation at the walls; B: Hertz contact with restitution"));
+  s.push_back(choice("model.type", FIELD(model.type), std::vector<std::pair<std::string, ModelType>>{{"A", A}, {"B", B}, {"C", C}},
+                     "A: exp-6 repulsion, dissipation at the walls; B: Hertz contact with restitution; C: B plus tangential "
+                     "friction (Cundall-Strack spring, Coulomb limit) and rotation"));
   s.push_back(number("grain.radius", FIELD(model.grain.radius), "m", closed(1e-6, 1),
                      "disk radius r (sigma = 2 r); a micron powder to a boulder"));
   s.push_back(number("grain.mass", FIELD(model.grain.mass), "kg", closed(1e-18, 1e4),
@@ -167,23 +168,31 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(number("model.wall_switch_speed", FIELD(model.wallSwitchSpeed), "m/s", closed(0, 1000),
                      "speed away from the wall over which the wall force's factor turns from 1 to 1 - eta (C2 ramp; the default "
                      "keeps 1 - eta within 1e-3 at v = sqrt(g sigma) for any eta); 0: the literal switch at v_n = 0"));
-  s.push_back(onlyFor(A, number("model.epsilon", FIELD(model.exp6.epsilon), "J", closed(1e-30, 1e9),
+  s.push_back(onlyFor({A}, number("model.epsilon", FIELD(model.exp6.epsilon), "J", closed(1e-30, 1e9),
                                     "model A: exp-6 energy scale eps (of the order of m g sigma and above: 1e-30 J is below a micron grain's, 1e9 J above a boulder's)")));
-  s.push_back(onlyFor(A, number("model.alpha", FIELD(model.exp6.alpha), "", leftOpen(6, 1000),
+  s.push_back(onlyFor({A}, number("model.alpha", FIELD(model.exp6.alpha), "", leftOpen(6, 1000),
                                     "model A: exp-6 steepness alpha (typically 10 to 100; steeper needs steps too small to run)")));
-  s.push_back(onlyFor(A, choice("model.pair_evaluation", FIELD(model.exp6.evaluation),
+  s.push_back(onlyFor({A}, choice("model.pair_evaluation", FIELD(model.exp6.evaluation),
                                 std::vector<std::pair<std::string, PairEvaluation>>{{"table", PairEvaluation::Table},
                                                                                     {"exact", PairEvaluation::Exact}},
                                 "model A: the exp-6 law from polynomials fitted to it at start-up (relative error below 1e-12; faster) "
                                 "or with exp() per pair; runs differ in the last bits")));
-  s.push_back(onlyFor(B, number("model.normal_stiffness", FIELD(model.hertz.normalStiffness), "N/m^1.5", closed(1e-3, 1e15),
+  s.push_back(onlyFor({B, C}, number("model.normal_stiffness", FIELD(model.hertz.normalStiffness), "N/m^1.5", closed(1e-3, 1e15),
                                 "model B: Hertz k_n (glass beads of a millimetre: about 1e9; the bounds leave many decades each way)")));
-  s.push_back(onlyFor(B, number("model.restitution", FIELD(model.hertz.restitution), "", leftOpen(0, 1),
+  s.push_back(onlyFor({B, C}, number("model.restitution", FIELD(model.hertz.restitution), "", leftOpen(0, 1),
                                 "model B: restitution e of a head-on collision at the reference speed (1: no damping)")));
-  s.push_back(onlyFor(B, number("model.reference_speed", FIELD(model.hertz.referenceSpeed), "m/s", closed(0, 1000),
+  s.push_back(onlyFor({B, C}, number("model.reference_speed", FIELD(model.hertz.referenceSpeed), "m/s", closed(0, 1000),
                                 "model B: relative normal speed of the calibration collision; 0 means sqrt(g sigma), which needs model.gravity > 0")));
-  s.push_back(onlyFor(B, boolean("model.tsuji", FIELD(model.hertz.tsujiDamping),
+  s.push_back(onlyFor({B, C}, boolean("model.tsuji", FIELD(model.hertz.tsujiDamping),
                                  "model B: Tsuji-type damping ~ delta^(1/4) (e independent of speed, force continuous at contact)")));
+  s.push_back(onlyFor({C}, number("model.friction", FIELD(model.friction.friction), "", closed(0, 1e6),
+                                "model C: Coulomb friction coefficient mu of every contact (grain, base, walls): |F_t| <= mu F_n")));
+  s.push_back(onlyFor({C}, number("model.tangential_stiffness", FIELD(model.friction.tangentialStiffness), "", leftOpen(0, 100),
+                                "model C: kappa, the tangential spring k_t = kappa dF_n/d(overlap), on the Hertz contact's normal "
+                                "stiffness at the current overlap (2/7: the ratio common in DEM)")));
+  s.push_back(onlyFor({C}, number("model.tangential_damping", FIELD(model.friction.tangentialDamping), "", closed(0, 10),
+                                "model C: zeta_t, the tangential dashpot as a fraction of critical damping of k_t on the contact's "
+                                "tangential mass m_c / 3 (a disk's, rotation included)")));
   s.push_back(number("model.settling_drag_rate", FIELD(model.settlingDragRate), "1/s", closed(0, 1e6),
                      "global viscous drag during settling and quenches (protocol.quench_time) only (e.g. 100 for disordered model A piles)"));
   s.push_back(number("model.neighbour_skin", FIELD(model.neighbourSkin), "sigma", leftOpen(0, 1), "neighbour-list skin"));
@@ -425,9 +434,18 @@ RunConfig builtInDefaults(ModelType type, double grainRadius) {
   RunConfig d;
   d.model.type = type;
   d.model.grain.radius = grainRadius;
-  if (type == ModelType::B) d.model.wallEta = 0.0;  // model B: elastic side walls (the struct holds A's)
+  if (hertzian(type)) d.model.wallEta = 0.0;  // models B, C: elastic side walls (the struct holds A's)
   d.binWidth = (type == ModelType::A ? kBinWidthRadiiModelA : kBinWidthRadiiModelB) * grainRadius;
   return d;
+}
+
+std::string KeySpec::modelsText() const {
+  std::string out;
+  for (std::size_t k = 0; k < models.size(); ++k) {
+    if (k > 0) out += k + 1 == models.size() ? " and " : ", ";
+    out += modelName(models[k]);
+  }
+  return out;
 }
 
 json builtInDefault(const KeySpec& spec, ModelType type) {

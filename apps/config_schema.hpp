@@ -17,6 +17,7 @@
  * match are listed by renamedKeys(); their old names are still read, with a note.
  */
 #include <cstdint>
+#include <algorithm>
 #include <functional>
 #include <optional>
 #include <string>
@@ -57,11 +58,18 @@ struct KeySpec {
   /// library checks that bound, e.g. "in [0, protocol.t_max] s").
   std::string rangeNote;
   std::vector<std::string> choices;  ///< strings: the allowed words (empty: any text)
-  std::optional<ModelType> model;    ///< read for this model type only
+  std::vector<ModelType> models;     ///< read for these model types only (empty: every one)
   bool emptyListAllowed = false;     ///< IntList: [] is a value (else refused)
   std::string help;
   std::function<nlohmann::json(const RunConfig&)> get;            ///< the member's value
   std::function<void(RunConfig&, const nlohmann::json&)> set;     ///< value of type `type`
+
+  /// Whether the key is read for model type t.
+  bool forModel(ModelType t) const {
+    return models.empty() || std::find(models.begin(), models.end(), t) != models.end();
+  }
+  /// "A", "B and C", ...: the models of a model-specific key.
+  std::string modelsText() const;
 
   /// What the key accepts, as messages and docs print it: "in [0, 1]", "> 0 s",
   /// "A | B", "" (any value of the type).

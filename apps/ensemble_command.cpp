@@ -449,7 +449,7 @@ void addEnsembleCommand(CLI::App& app) {
   EnsembleSettings& s = opt->settings;
   CLI::App* cmd = app.add_subcommand("ensemble", "Run seeds x parameter grids (in parallel or under MPI) and aggregate");
   cmd->add_option("config", s.configFile, "TOML configuration file (overlays the preset)");
-  cmd->add_option("--preset", s.preset, "built-in preset: paper-A, paper-A-eta0.5, paper-B, quick")->capture_default_str();
+  cmd->add_option("--preset", s.preset, "built-in preset: paper-A, paper-A-eta0.5, paper-B, paper-C, paper-A-lattice, paper-B-lattice, quick")->capture_default_str();
   cmd->add_option("--seeds", opt->seedsText, "K: seeds per grid point, in [1, " + std::to_string(kMaxEnsembleSeeds) + "]")->required();
   cmd->add_option("--seed0", opt->seed0Text, "first seed; the seeds --seed0 ... --seed0 + K - 1 in [0, 2^63 - 1]")->capture_default_str();
   cmd->add_flag("--allow-large", s.allowLarge, "run members past the size budget of a run (see grainpile run --allow-large)");

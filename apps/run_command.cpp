@@ -115,7 +115,7 @@ void addRunCommand(CLI::App& app) {
   auto opt = std::make_shared<RunOptions>();
   CLI::App* run = app.add_subcommand("run", "Run the tilt protocol to the avalanche");
   run->add_option("config", opt->configFile, "TOML configuration file (overlays the preset)");
-  CLI::Option* presetOption = run->add_option("--preset", opt->preset, "built-in preset: paper-A, paper-A-eta0.5, paper-B, quick")
+  CLI::Option* presetOption = run->add_option("--preset", opt->preset, "built-in preset: paper-A, paper-A-eta0.5, paper-B, paper-C, paper-A-lattice, paper-B-lattice, quick")
       ->capture_default_str();
   run->add_option("--set", opt->sets, "override one key: --set model.eta=0.5 (repeatable)");
   CLI::Option* outOption = run->add_option("--out", opt->out, "output directory")->capture_default_str();

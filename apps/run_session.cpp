@@ -102,7 +102,7 @@ nlohmann::json headerSummary(const RunConfig& config, const model::Pile& pile, c
                                  std::to_string(config.observe.onsetQuantile) +
                                  " of the surface grains' downslope velocity rose through " +
                                  std::to_string(config.observe.commencementSpeed) + " m/s (0 if none: moving since the tilt began)";
-  if (config.model.type == ModelType::B) {
+  if (hertzian(config.model.type)) {
     summary["model_b"] = {{"damping_rate_per_s", protocol.system().dampingRate()},
                           {"tsuji_coefficient", protocol.system().tsujiCoefficient()}};
   }

@@ -60,7 +60,6 @@ struct SettledPile {
   State settled;     ///< settled at 15 degrees, drag off, time 0
 };
 
-inline const char* modelName(ModelType t) { return t == ModelType::A ? "A" : "B"; }
 
 inline std::string cachePath(ModelType type, std::size_t n) {
   return std::string(GRAINPILE_BENCH_CACHE_DIR) + "/settled_" + modelName(type) + "_" +

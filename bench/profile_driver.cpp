@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
   for (double v : s.values) mix(v);
   std::printf("%s model %s, %zu grains: %zu steps, %zu force evaluations, %zu listed pairs, "
               "checksum %016llx\n",
-              what.c_str(), bench::modelName(type), sys->grainCount(), w.steps, w.rhs,
+              what.c_str(), grainpile::modelName(type), sys->grainCount(), w.steps, w.rhs,
               eng.neighbourPairs(), static_cast<unsigned long long>(hash));
   return 0;
 }

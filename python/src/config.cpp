@@ -19,10 +19,12 @@ py::dict keyEntry(const app::KeySpec& k) {
   d["unit"] = k.unit;
   d["allowed"] = k.allowed();
   d["choices"] = k.choices;
-  d["model"] = k.model ? py::object(py::str(*k.model == ModelType::A ? "A" : "B")) : py::object(py::none());
+  py::list models;
+  for (ModelType t : k.models) models.append(py::str(modelName(t)));
+  d["model"] = k.models.empty() ? py::object(py::none()) : py::object(models);
   d["help"] = k.help;
-  d["default"] = toPython(app::builtInDefault(k, k.model.value_or(ModelType::A)));
-  d["default_model_b"] = toPython(app::builtInDefault(k, k.model.value_or(ModelType::B)));
+  d["default"] = toPython(app::builtInDefault(k, k.models.empty() ? ModelType::A : k.models.front()));
+  d["default_model_b"] = toPython(app::builtInDefault(k, k.models.empty() ? ModelType::B : k.models.front()));
   return d;
 }
 

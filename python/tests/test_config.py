@@ -56,8 +56,8 @@ def test_errors_carry_the_commands_message(grainpile_bin, tmp_path, keys, cli):
 
 def test_unknown_preset_message(grainpile_bin, tmp_path):
     with pytest.raises(grainpile.ConfigError) as e:
-        grainpile.Config(preset="paper-C")
-    assert str(e.value) == cli_error(grainpile_bin, ["--preset", "paper-C"], tmp_path)
+        grainpile.Config(preset="paper-Z")
+    assert str(e.value) == cli_error(grainpile_bin, ["--preset", "paper-Z"], tmp_path)
     assert "paper-B" in str(e.value)
 
 

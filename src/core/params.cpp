@@ -29,6 +29,14 @@ void HertzParams::validate() const {
                referenceSpeed, ">= 0 m/s (0: sqrt(g sigma))");
 }
 
+void FrictionParams::validate() const {
+  requireParam(finite(friction) && friction >= 0 && friction <= 1e6, "model.friction", friction, "in [0, 1e6]");
+  requireParam(finite(tangentialStiffness) && tangentialStiffness > 0 && tangentialStiffness <= 100,
+               "model.tangential_stiffness", tangentialStiffness, "in (0, 100]");
+  requireParam(finite(tangentialDamping) && tangentialDamping >= 0 && tangentialDamping <= 10,
+               "model.tangential_damping", tangentialDamping, "in [0, 10]");
+}
+
 void BaseParams::validate() const {
   requireParam(finite(cosineAmplitude) && cosineAmplitude >= 0, "base.amplitude",
                cosineAmplitude, ">= 0 J");
@@ -38,6 +46,7 @@ void ModelParams::validate() const {
   grain.validate();
   if (type == ModelType::A) exp6.validate();
   else hertz.validate();
+  if (type == ModelType::C) friction.validate();
   base.validate();
   requireParam(finite(gravity) && gravity >= 0, "model.gravity", gravity, ">= 0 m/s^2");
   requireParam(finite(wallEta) && wallEta >= 0 && wallEta <= 1, "model.eta", wallEta, "in [0, 1]");
@@ -45,7 +54,7 @@ void ModelParams::validate() const {
                wallSwitchSpeed, ">= 0 m/s (0: the literal switch)");
   // The constant dashpot is calibrated at v_ref = sqrt(g sigma): without gravity there is
   // no such speed, so the configuration must give one.
-  if (type == ModelType::B && !hertz.tsujiDamping && hertz.restitution < 1 && gravity == 0)
+  if (hertzian(type) && !hertz.tsujiDamping && hertz.restitution < 1 && gravity == 0)
     requireParam(hertz.referenceSpeed > 0, "model.reference_speed", hertz.referenceSpeed,
                  "> 0 m/s when model.gravity = 0 (v_ref = sqrt(g sigma) needs gravity)");
   requireParam(finite(settlingDragRate) && settlingDragRate >= 0, "model.settling_drag_rate",

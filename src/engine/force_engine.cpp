@@ -6,6 +6,7 @@
 
 #include "grainpile/core/error.hpp"
 #include "contact_lists.hpp"
+#include "friction.hpp"
 #include "kernels.hpp"
 
 namespace grainpile::engine {
@@ -45,10 +46,40 @@ bool pairsThen(const Law& law, const kernels::LoopData& d, bool uniform, bool ba
 ForceEngine::ForceEngine(const model::System& system)
     : system_(system),
       skin_(system.params().neighbourSkin * system.sigma()),
-      neighbours_(system.largestContact(), skin_),
-      lists_(std::make_unique<detail::ContactLists>()) {}
+      // Model C lists every pair within the slot margin of touching (friction.hpp).
+      neighbours_(system.largestContact() + (system.frictional() ? system.slotMargin() : 0.0), skin_),
+      lists_(std::make_unique<detail::ContactLists>()) {
+  if (system.frictional()) {
+    friction_ = std::make_unique<detail::Friction>(system);
+    torque_.assign(system.grainCount(), 0.0);
+    slotRate_.assign(system.grainCount() * model::System::kSlots, 0.0);
+  }
+}
 
 ForceEngine::~ForceEngine() = default;
+
+void ForceEngine::modelRates(double t, const double* y, double* out) {
+  if (!friction_) return;
+  const std::size_t n = grainCount();
+  if (ratesOf_ != y) {
+    std::vector<double> acc(2 * n);
+    accelerations(t, y, acc.data());
+  }
+  const double* omega = y + system_.spinOffset();
+  const std::vector<double>& inertia = system_.inertia();
+  const std::size_t slots = n * model::System::kSlots;
+  for (std::size_t i = 0; i < n; ++i) out[i] = omega[i];
+  for (std::size_t i = 0; i < n; ++i) out[n + i] = torque_[i] / inertia[i];
+  std::copy(slotRate_.begin(), slotRate_.end(), out + 2 * n);
+  std::fill(out + 2 * n + slots, out + 2 * n + 2 * slots, 0.0);
+}
+
+void ForceEngine::updateContacts(double t, double* y) {
+  if (!friction_) return;
+  prepare(t, y, needsCheck(y, 0, grainCount()));
+  lateContacts_ += friction_->updateSlots(t, y, neighbours_, *lists_);
+  ratesOf_ = nullptr;
+}
 
 void ForceEngine::accelerations(double t, const double* y, double* acc) {
   const std::size_t n = grainCount();
@@ -119,6 +150,12 @@ unsigned ForceEngine::accelerations(const double* y, std::size_t lo, std::size_t
   system_.withLaw([&](const auto& law) { sumForces(law, y, lo, hi); });
   const std::size_t n = grainCount();
   const std::size_t m = hi - lo;
+  if (friction_) {
+    // The tangential forces act on both grains of a pair: one range, all grains.
+    if (lo != 0 || hi != n) throw Error("model C evaluates its forces on one thread (integrator.threads = 1)");
+    friction_->forces(y, neighbours_, *lists_, lists_->force.data(), torque_.data(), slotRate_.data());
+    ratesOf_ = y;
+  }
   const bool bad = kernels::finishAccelerations(
                        acc + lo, acc + n + lo, lists_->force.data() + 2 * lo, y + 2 * n + lo,
                        y + 3 * n + lo, system_.inverseMass().data() + lo, m, system_.gravityX(),
@@ -304,6 +341,7 @@ double ForceEngine::elasticEnergy(const Law& law, const double* y) {
 double ForceEngine::potentialEnergy(const double* y) {
   const std::size_t n = grainCount();
   double e = system_.withLaw([&](const auto& law) { return elasticEnergy(law, y); });
+  if (friction_) e += friction_->springEnergy(y);
   const std::vector<double>& mass = system_.mass();
   const double gx = system_.gravityX(), gy = system_.gravityY();
   for (std::size_t i = 0; i < n; ++i) e -= mass[i] * (gx * y[i] + gy * y[n + i]);

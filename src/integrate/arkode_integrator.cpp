@@ -99,6 +99,12 @@ struct ArkodeIntegrator::Impl {
   std::vector<double> evolveStart;  ///< state before an Evolve call, restored on failure
   double relativeTolerance = 0.0;
   std::vector<double> absoluteTolerances;  ///< per component, for errorWeights()
+  /// Per auxiliary component: 1 if in the error test (Dynamics::auxTolerances > 0), else 0;
+  /// empty when none is.
+  std::vector<double> auxWeighted;
+  bool postprocessSet = false;  ///< ERKStepSetPostprocessStepFn given (Dynamics::betweenSteps)
+  std::pair<std::size_t, std::size_t> held{0, 0};  ///< Dynamics::heldComponents()
+  std::vector<double> heldValues;  ///< the held components at ARKODE's last step end
 
   IntegratorStats totals;
 
@@ -157,11 +163,8 @@ struct ArkodeIntegrator::Impl {
       }
     }
 
-    const std::size_t p = 2 * grainCount;
-    absoluteTolerances.assign(state.size(), params.absoluteToleranceAux);
-    std::fill_n(absoluteTolerances.begin(), p, params.absoluteTolerancePosition);
-    std::fill_n(absoluteTolerances.begin() + p, p, params.absoluteToleranceVelocity);
     relativeTolerance = params.relativeTolerance;
+    postprocessSet = false;
     // w_i = 1 / (rtol |y_i| + atol_i) for the grains, 0 for the auxiliary components: what an
     // observer integrates along (the filtered roughness) never steers the steps.
     check(ERKStepWFtolerances(memory, &Impl::errorWeights), "ERKStepWFtolerances", t);
@@ -192,6 +195,40 @@ struct ArkodeIntegrator::Impl {
     }
   }
 
+  /// The tolerances, the step-end update and the held components of dyn, for a (re)start at
+  /// state; with update, Dynamics::betweenSteps() is applied to state first.
+  void startWith(const ArkodeParams& params, const Dynamics& dyn, State& state, bool update) {
+    const std::size_t p = 2 * state.grainCount, a = state.auxCount;
+    absoluteTolerances.assign(state.size(), params.absoluteToleranceAux);
+    std::fill_n(absoluteTolerances.begin(), p, params.absoluteTolerancePosition);
+    std::fill_n(absoluteTolerances.begin() + p, p, params.absoluteToleranceVelocity);
+    std::vector<double> aux(a, 0.0);
+    dyn.auxTolerances(params.absoluteTolerancePosition, params.absoluteToleranceVelocity, aux.data());
+    auxWeighted.clear();
+    if (std::any_of(aux.begin(), aux.end(), [](double v) { return v > 0.0; })) {
+      auxWeighted.assign(a, 0.0);
+      for (std::size_t k = 0; k < a; ++k) {
+        if (!(aux[k] > 0.0)) continue;
+        absoluteTolerances[2 * p + k] = aux[k];
+        auxWeighted[k] = 1.0;
+      }
+    }
+    const bool wants = dyn.updatesBetweenSteps();
+    if (wants != postprocessSet) {
+      check(ERKStepSetPostprocessStepFn(memory, wants ? &Impl::postprocess : nullptr),
+            "ERKStepSetPostprocessStepFn", state.time);
+      postprocessSet = wants;
+    }
+    if (wants && update) dyn.betweenSteps(state.time, state.data());
+    held = dyn.heldComponents();
+    heldValues.assign(state.values.begin() + long(held.first), state.values.begin() + long(held.second));
+  }
+
+  /// The held components of the last step end into state.
+  void restoreHeld(State& state) const {
+    std::copy(heldValues.begin(), heldValues.end(), state.values.begin() + long(held.first));
+  }
+
   /// Creates or re-initialises ARKODE at state unless this call resumes the previous one.
   /// @return true if ARKODE starts afresh at state
   bool prepare(const ArkodeParams& params, const Dynamics& dyn, State& state,
@@ -199,7 +236,10 @@ struct ArkodeIntegrator::Impl {
     const std::size_t count = detector != nullptr ? detector->size() : 0;
     if (memory == nullptr || N_VGetLength(y) != static_cast<sunindextype>(state.size()) ||
         grainCount != state.grainCount || auxCount != state.auxCount) {
+      // ARKODE starts from the state after the update (ERKStepCreate copies it).
+      if (dyn.updatesBetweenSteps()) dyn.betweenSteps(state.time, state.data());
       create(params, state);
+      startWith(params, dyn, state, false);
       configureRoots(detector, state.time);
       return true;
     }
@@ -209,6 +249,7 @@ struct ArkodeIntegrator::Impl {
                          leftValues == state.values;
     if (resumed) return false;
     if (N_VGetArrayPointer(y) != state.data()) N_VSetArrayPointer(state.data(), y);
+    startWith(params, dyn, state, true);
     check(ERKStepReset(memory, state.time, y), "ERKStepReset", state.time);
     configureRoots(detector, state.time);
     return true;
@@ -230,8 +271,26 @@ struct ArkodeIntegrator::Impl {
     if (!detail::errorWeights(self->relativeTolerance, y, self->absoluteTolerances.data(), w))
       return -1;
     double* weights = N_VGetArrayPointer(w);
-    std::fill(weights + 4 * self->grainCount, weights + N_VGetLength(w), 0.0);
+    double* aux = weights + 4 * self->grainCount;
+    if (self->auxWeighted.empty()) {
+      std::fill(aux, weights + N_VGetLength(w), 0.0);
+    } else {
+      for (std::size_t k = 0; k < self->auxWeighted.size(); ++k) aux[k] *= self->auxWeighted[k];
+    }
     return 0;
+  }
+
+  static int postprocess(sunrealtype t, N_Vector y, void* userData) {
+    auto* self = static_cast<Impl*>(userData);
+    try {
+      double* values = N_VGetArrayPointer(y);
+      self->dynamics->betweenSteps(t, values);
+      std::copy(values + self->held.first, values + self->held.second, self->heldValues.begin());
+      return 0;
+    } catch (...) {
+      self->callbackError = std::current_exception();
+      return -1;
+    }
   }
 
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* userData) {
@@ -465,8 +524,10 @@ AdvanceResult ArkodeIntegrator::advance(const Dynamics& dynamics, State& state, 
       // dense output of the next calls.
       firstStep = false;
       state.values = im.evolveStart;
+      im.restoreHeld(state);
       continue;
     }
+    im.restoreHeld(state);  // the interpolant's held components: the step end's
     firstStep = false;
     state.time = tReturned;
 

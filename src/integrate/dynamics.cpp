@@ -25,3 +25,27 @@ void Dynamics::rhs(double t, const double* y, double* ydot) const {
 }
 
 }  // namespace grainpile::integrate
+
+#include "grainpile/integrate/system_dynamics.hpp"
+
+namespace grainpile::integrate {
+
+void SystemDynamics::auxTolerances(double atolPosition, double atolVelocity, double* atol) const {
+  const model::System& s = engine_.system();
+  if (!s.frictional()) return;
+  const std::size_t n = s.grainCount();
+  const std::vector<double>& r = s.radius();
+  // Angles and spins to the same lengths and speeds at the rim; the elongations as positions;
+  // the codes (held, never integrated) and the observers' components out of the test.
+  for (std::size_t i = 0; i < n; ++i) atol[i] = atolPosition / r[i];
+  for (std::size_t i = 0; i < n; ++i) atol[n + i] = atolVelocity / r[i];
+  std::fill_n(atol + 2 * n, n * model::System::kSlots, atolPosition);
+}
+
+std::pair<std::size_t, std::size_t> SystemDynamics::heldComponents() const {
+  const model::System& s = engine_.system();
+  if (!s.frictional()) return {0, 0};
+  return {s.codeOffset(), s.codeOffset() + s.grainCount() * model::System::kSlots};
+}
+
+}  // namespace grainpile::integrate

@@ -111,7 +111,14 @@ void VerletIntegrator::start(const Dynamics& dynamics, const State& state, Advan
   running_ = false;
   size(state);
   cur_ = state;
-  std::copy(state.values.begin(), state.values.end(), stepStart_.begin());
+  if (betweenSteps_) {
+    try {
+      dynamics.betweenSteps(cur_.time, cur_.data());
+    } catch (...) {
+      detail::rethrowWithHint(kBlowUpHint);
+    }
+  }
+  std::copy(cur_.values.begin(), cur_.values.end(), stepStart_.begin());
   prevTime_ = state.time;
   anchor_ = state.time;
   index_ = 0;
@@ -160,6 +167,14 @@ void VerletIntegrator::step(const Dynamics& dynamics, State& state, double h, do
     aux[j] = auxStart[j] + halfH * (auxRate_[j] + auxRateNew[j]);
     auxRate_[j] = auxRateNew[j];
   }
+  if (betweenSteps_) {
+    try {
+      dynamics.betweenSteps(tNew, y);
+    } catch (...) {
+      std::copy(stepStart_.begin(), stepStart_.end(), state.values.begin());
+      detail::rethrowWithHint(kBlowUpHint);
+    }
+  }
   prevTime_ = state.time;
   state.time = tNew;
 }
@@ -192,6 +207,7 @@ void VerletIntegrator::interpolate(double t, State& out) const {
     o[p + i] = (1.0 - s) * v0[i] + s * v1[i];
   }
   for (std::size_t j = 0; j < a; ++j) o[2 * p + j] = (1.0 - s) * aux0[j] + s * aux1[j];
+  std::copy(x1 + held_.first, x1 + held_.second, o + held_.first);  // the step end's
 }
 
 double VerletIntegrator::locateCrossing(const EventFunction& f, double gStart, double gEnd) {
@@ -249,6 +265,8 @@ AdvanceResult VerletIntegrator::advance(const Dynamics& dynamics, State& state, 
   detail::checkAdvanceArguments(dynamics, state, tEnd);
   AdvanceResult result;
   WorkRecorder recorder(stats_, result.work);
+  held_ = dynamics.heldComponents();  // also after a restore()
+  betweenSteps_ = dynamics.updatesBetweenSteps();
 
   // Samples due at the start time come from the given state itself.
   double pending = detail::nextSample(observer, state.time, false);

@@ -21,8 +21,12 @@ System::System(const ModelParams& params, const Pile& pile)
               params.grain.radius) {
   params_.validate();
   if (radius_.empty()) throw ConfigError("pile: at least 1 grain is needed");
+  if (params_.type == ModelType::C && pile.radius.size() >= (std::size_t(1) << 40))
+    throw ConfigError("model C: too many grains for the contact codes");
   invMass_.resize(mass_.size());
   for (std::size_t i = 0; i < mass_.size(); ++i) invMass_[i] = 1.0 / mass_[i];
+  inertia_.resize(mass_.size());
+  for (std::size_t i = 0; i < mass_.size(); ++i) inertia_[i] = 0.5 * mass_[i] * radius_[i] * radius_[i];
   if (params_.type == ModelType::A) {
     exp6_ = std::make_unique<Exp6Law>(params_.exp6.epsilon, params_.exp6.alpha);
   } else {
@@ -78,7 +82,19 @@ double System::kineticEnergy(const double* y) const {
     const double vx = y[2 * n + i], vy = y[3 * n + i];
     e += 0.5 * mass_[i] * (vx * vx + vy * vy);
   }
+  if (frictional()) {
+    const double* omega = y + spinOffset();
+    for (std::size_t i = 0; i < n; ++i) e += 0.5 * inertia_[i] * omega[i] * omega[i];
+  }
   return e;
+}
+
+std::vector<double> System::initialModelAux() const {
+  const std::size_t n = grainCount();
+  std::vector<double> aux(modelAuxCount(), 0.0);
+  if (frictional())
+    std::fill(aux.begin() + long((2 + kSlots) * n), aux.end(), ContactCode::kEmpty);
+  return aux;
 }
 
 double System::lowestPotentialEnergy() const {

@@ -44,11 +44,12 @@ double CommencementCriterion::operator()(const double* y) const {
 }
 
 FilteredRoughness::FilteredRoughness(const observe::SurfaceSets& sets, std::size_t grainCount,
-                                     RoughnessSignal signal, double filterTime)
+                                     RoughnessSignal signal, double filterTime, std::size_t modelAux)
     : grains_(signal == RoughnessSignal::SurfaceWidth ? sets.surface : sets.topLayers),
       grainCount_(grainCount),
       signal_(signal),
-      filterTime_(filterTime) {
+      filterTime_(filterTime),
+      zIndex_(4 * grainCount + modelAux) {
   if (grains_.empty()) throw ConfigError("filtered roughness: no grains to measure");
   requireParam(filterTime > 0, "observe.filter_time", filterTime, "> 0 s");
 }

@@ -32,18 +32,20 @@ void addWork(integrate::IntegratorStats& total, const integrate::IntegratorStats
   total.rejectedSteps += part.rejectedSteps;
 }
 
-/// A copy of the mechanical state with room for the filtered roughness.
+/// A copy of the mechanical state (and the model's components, mech.auxCount of them) with
+/// room for the filtered roughness z after them.
 State withAux(const State& mech, double z) {
-  State s(mech.grainCount, 1);
-  std::copy(mech.values.begin(), mech.values.begin() + long(4 * mech.grainCount), s.values.begin());
+  State s(mech.grainCount, mech.auxCount + 1);
+  std::copy(mech.values.begin(), mech.values.end(), s.values.begin());
   s.time = 0.0;
-  s.aux()[0] = z;
+  s.aux()[mech.auxCount] = z;
   return s;
 }
 
+/// The state without z (the last component).
 State withoutAux(const State& full) {
-  State s(full.grainCount, 0);
-  std::copy(full.values.begin(), full.values.begin() + long(4 * full.grainCount), s.values.begin());
+  State s(full.grainCount, full.auxCount - 1);
+  std::copy(full.values.begin(), full.values.end() - 1, s.values.begin());
   s.time = full.time;
   return s;
 }
@@ -61,6 +63,9 @@ TiltProtocol::TiltProtocol(const ModelParams& model, const model::Pile& pile, Pr
   observe_.validate();
   system_ = std::make_unique<model::System>(modelParams_, pile_);
   engine_ = std::make_unique<engine::ForceEngine>(*system_);
+  if (system_->frictional() && integratorParams_.kind == IntegratorKind::Verlet && integratorParams_.verlet.threads != 1)
+    throw ConfigError("integrator.threads = " + std::to_string(integratorParams_.verlet.threads) +
+                      " with model.type = \"C\": model C evaluates its forces on one thread (allowed: 1)");
   if (protocol_.quenchTime > 0 && !(modelParams_.settlingDragRate > 0))
     throw ConfigError("protocol.quench_time > 0 needs model.settling_drag_rate > 0 (the quench is the settling drag "
                       "at the tilt that ended moving; without it nothing arrests the motion)");
@@ -189,6 +194,13 @@ ProtocolState TiltProtocol::initialState() const {
   ps.stage = Stage::Settle;
   ps.state = pile_.initial;
   ps.state.time = 0.0;
+  if (system_->modelAuxCount() > 0) {
+    // Model C: the grains at rest in rotation, no contact recorded yet.
+    const std::vector<double> aux = system_->initialModelAux();
+    ps.state.auxCount = aux.size();
+    ps.state.values.resize(4 * ps.state.grainCount);
+    ps.state.values.insert(ps.state.values.end(), aux.begin(), aux.end());
+  }
   return ps;
 }
 
@@ -320,7 +332,7 @@ TiltProtocol::TiltRun::TiltRun(const TiltProtocol& protocol, const TiltProgress&
       start(started),
       wallBase(tp.result.wallSeconds),
       filtered(tp.sets, protocol.system_->grainCount(), protocol.observe_.roughnessSignal,
-               protocol.observe_.filterTime),
+               protocol.observe_.filterTime, protocol.system_->modelAuxCount()),
       dynamics(*protocol.engine_, 1, [this](double, const double* y, double* zDot) { zDot[0] = filtered.rate(y); }),
       onset(tp.sets.surface, tp.start, protocol.observe_.onsetDistance * protocol.grainDiameter(),
             protocol.observe_.onsetQuantile),
@@ -421,7 +433,7 @@ void TiltProtocol::handleEvents(TiltRun& run, ProtocolState& ps, ProtocolSink& s
       case TiltEvent::RoughnessMinimum: {
         // Stopping events leave the state at the crossing: z there is the minimum's value.
         result.roughnessMinima.push_back(e.time);
-        const double z = ps.state.aux()[0];
+        const double z = ps.state.aux()[system_->modelAuxCount()];
         if (!result.hasRoughnessMinimum || z < result.roughnessMinimumValue) {
           result.hasRoughnessMinimum = true;
           result.roughnessMinimumTime = e.time;
@@ -470,7 +482,7 @@ double TiltProtocol::reportChunk(TiltRun& run, const ProtocolState& ps, Protocol
   deliverRows(run, sink);
   checkEnergy(state.time, state.data(), ps.energyBudget);
   const double kinetic = system_->kineticEnergy(state.data());
-  sink.onEnergy(run.tiltDeg, state.time, kinetic, engine_->potentialEnergy(state.data()), state.aux()[0]);
+  sink.onEnergy(run.tiltDeg, state.time, kinetic, engine_->potentialEnergy(state.data()), state.aux()[system_->modelAuxCount()]);
   sink.onProgress(run.tiltDeg, state.time, ps.tilt.tEnd);
   return kinetic;
 }
@@ -554,7 +566,8 @@ RunResult TiltProtocol::resume(const ProtocolState& from, ProtocolSink& sink) {
   auto refuse = [](const std::string& what) {
     throw ConfigError("the checkpoint does not fit this run: " + what);
   };
-  const std::size_t aux = from.stage == Stage::InTilt ? 1 : 0;
+  const std::size_t modelAux = system_->modelAuxCount();
+  const std::size_t aux = modelAux + (from.stage == Stage::InTilt ? 1 : 0);
   if (from.state.grainCount != n || from.state.auxCount != aux || from.state.size() != 4 * n + aux)
     refuse("its state has " + std::to_string(from.state.grainCount) + " grains and " +
            std::to_string(from.state.auxCount) + " aux components (expected " + std::to_string(n) + " and " +
@@ -567,7 +580,7 @@ RunResult TiltProtocol::resume(const ProtocolState& from, ProtocolSink& sink) {
     refuse("it has " + std::to_string(from.completedTilts) + " finished tilts of " + std::to_string(tiltCount()));
   if (from.stage == Stage::InTilt) {
     if (from.completedTilts >= tiltCount()) refuse("its tilt is past protocol.tilt_max");
-    if (from.tilt.start.grainCount != n || from.tilt.start.size() != 4 * n) refuse("its tilt start state does not match the pile");
+    if (from.tilt.start.grainCount != n || from.tilt.start.size() != 4 * n + modelAux) refuse("its tilt start state does not match the pile");
     for (const auto* set : {&from.tilt.sets.surface, &from.tilt.sets.topLayers})
       for (std::size_t i : *set)
         if (i >= n) refuse("a surface grain index is out of range");

@@ -146,9 +146,9 @@ expect_error wrong-type "model.eta must be a number" --set model.eta='"high"'
 expect_error out-of-range "model.eta must be in \[0, 1\]" --set model.eta=1.5
 expect_error bad-choice "integrator.method must be one of" --set integrator.method=euler
 expect_error missing-file "not found" "$work/no-such.toml"
-expect_error model-mismatch "applies to model B only" --set model.tsuji=true
+expect_error model-mismatch "applies to models B and C only" --set model.tsuji=true
 expect_error negative-dt "integrator.dt" --set integrator.dt=-1e-7
-expect_error bad-preset "unknown preset" --preset paper-C
+expect_error bad-preset "unknown preset" --preset paper-Z
 printf '[model]\neta = \n' > "$work/broken.toml"
 expect_error malformed "malformed TOML" "$work/broken.toml"
 expect_error overlap "overlap" --set pile.spacing_factor=1.0 --set pile.size_spread=0 --set pile.displacement_amplitude=3e-4

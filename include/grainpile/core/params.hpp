@@ -14,7 +14,12 @@
 
 namespace grainpile {
 
-enum class ModelType { A, B };
+enum class ModelType { A, B, C };
+
+/// Models B and C share the Hertz normal law (C adds friction and rotation).
+inline bool hertzian(ModelType t) { return t != ModelType::A; }
+/// The configuration's word for a model type: "A", "B" or "C".
+inline const char* modelName(ModelType t) { return t == ModelType::A ? "A" : t == ModelType::B ? "B" : "C"; }
 enum class BaseType { ImmobileRow, Cosine };
 
 /// Grain size and mass.
@@ -48,6 +53,19 @@ struct HertzParams {
   void validate() const;
 };
 
+/// Model C: Cundall-Strack tangential spring, dashpot and Coulomb limit, with rotation
+/// (docs/physics.md "Model C").
+struct FrictionParams {
+  double friction = 0.3;  ///< mu: the tangential force is at most mu F_n, >= 0
+  /// kappa: k_t = kappa dF_n/d(delta), the tangential spring on the normal law's contact
+  /// stiffness at the current overlap [N/m]; 2/7 by default, in (0, 100]
+  double tangentialStiffness = 2.0 / 7.0;
+  /// zeta_t: c_t = 2 zeta_t sqrt(k_t m_c / 3), the fraction of critical damping of the
+  /// tangential spring on the contact's tangential mass m_c / 3, in [0, 10]
+  double tangentialDamping = 0.5;
+  void validate() const;
+};
+
 /// The corrugated base.
 struct BaseParams {
   BaseType type = BaseType::ImmobileRow;
@@ -63,6 +81,7 @@ struct ModelParams {
   GrainParams grain;
   Exp6Params exp6;
   HertzParams hertz;
+  FrictionParams friction;  ///< model C only
   BaseParams base;
   double gravity = kStandardGravity;  ///< g [m/s^2]
   /// eta: fraction of the normal kinetic energy a grain loses in a side-wall collision,

@@ -42,6 +42,7 @@ namespace grainpile::engine {
 
 namespace detail {
 struct ContactLists;
+class Friction;
 }
 
 class ForceEngine {
@@ -95,7 +96,24 @@ class ForceEngine {
    */
   const std::vector<GrainRange>& part(int k);
 
-  /// Pair, wall, base and gravitational potential energy [J] (updates the neighbour list).
+  /**
+   * Model C: the rates of the model components (System layout: phi' = omega,
+   * omega' = torque / I, the slots' xi', 0 for the codes) into out (modelAuxCount() values),
+   * from the evaluation of accelerations() at the same y just before (evaluated afresh if
+   * the last one was at another buffer). Nothing for models A and B.
+   */
+  void modelRates(double t, const double* y, double* out);
+  /**
+   * Model C: the contact table's update between steps (src/engine/friction.hpp), on y in
+   * place; integrators call it at their start and at every step end. Nothing for A and B.
+   * @throws NumericalError when a grain's table is full
+   */
+  void updateContacts(double t, double* y);
+  /// Model C: touching contacts that had no slot, summed over evaluations and updates.
+  std::size_t lateContacts() const { return lateContacts_; }
+
+  /// Pair, wall, base and gravitational potential energy [J] (updates the neighbour list);
+  /// model C: the tangential springs' energy too.
   double potentialEnergy(const double* y);
   double totalEnergy(const double* y) { return system_.kineticEnergy(y) + potentialEnergy(y); }
 
@@ -116,6 +134,10 @@ class ForceEngine {
   double skin_;
   NeighbourList neighbours_;
   std::unique_ptr<detail::ContactLists> lists_;
+  std::unique_ptr<detail::Friction> friction_;  ///< model C only
+  std::vector<double> torque_, slotRate_;       ///< model C: of the last evaluation
+  const double* ratesOf_ = nullptr;             ///< the y of the last model C evaluation
+  std::size_t lateContacts_ = 0;
 };
 
 }  // namespace grainpile::engine

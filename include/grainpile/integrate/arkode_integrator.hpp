@@ -43,9 +43,16 @@
  * an observer sample due within 4 ulps of state.time is taken from the given state, and a
  * tEnd that close counts as reached (state.time = tEnd).
  * The error weights are w_i = 1 / (rtol |y_i| + atol_i) for positions and velocities and 0
- * for the auxiliary components: what is integrated along for observation (the filtered
+ * for the auxiliary components the Dynamics gives no tolerance: what is integrated along for observation (the filtered
  * roughness) never steers the steps. ARKODE's warnings go to the MessageSink
  * (setMessageSink), to stderr until one is set.
+ * A Dynamics that updates between steps (model C's contact table) gets
+ * Dynamics::betweenSteps() at every (re)start and, through ERKStepSetPostprocessStepFn, at
+ * every step end; ARKODE then evaluates the right-hand side afresh at each step end instead of
+ * reusing the last stage's (one evaluation more per step for a "first same as last" table).
+ * Its held components are handed out at the last step end's values, never interpolated, and
+ * the auxiliary components it gives tolerances for (Dynamics::auxTolerances) enter the
+ * error test.
  * With fixedStep > 0 the error control is off and every step has that size (except one cut
  * short by a landAt() time); that mode exists to measure the order of a table.
  */

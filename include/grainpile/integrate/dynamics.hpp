@@ -22,6 +22,7 @@
  * implemented.
  */
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 #include "grainpile/core/grain_range.hpp"
@@ -79,6 +80,29 @@ class Dynamics {
 
   /// Whether the accelerations depend on the velocities (dashpots); integrators may use it.
   virtual bool velocityDependent() const { return true; }
+
+  /**
+   * Absolute tolerances of the auxiliary components for an error-controlled integrator, into
+   * atol (A values; 0, the default, keeps a component out of the error test), from those of
+   * the positions [m] and velocities [m/s].
+   */
+  virtual void auxTolerances(double /*atolPosition*/, double /*atolVelocity*/, double* /*atol*/) const {}
+
+  /// Whether betweenSteps() does anything (integrators skip calling it otherwise).
+  virtual bool updatesBetweenSteps() const { return false; }
+  /**
+   * What the model changes between steps, in place on the state y at time t (the contact
+   * table of model C): integrators call it on their own solution at their start and at
+   * every step end, never on an interpolated state, and must not let it depend on output
+   * times. It may change only components no acceleration or rate depends on at y (so that
+   * the rates at y stay valid), apart from what the implementation documents.
+   * @throws NumericalError when the state is unphysical
+   */
+  virtual void betweenSteps(double /*t*/, double* /*y*/) const {}
+  /// Components [first, second) of y (absolute indices) that are constant between step ends
+  /// (zero rate, changed only by betweenSteps()): an integrator hands out their values at
+  /// its last step end instead of interpolating them. Default: none.
+  virtual std::pair<std::size_t, std::size_t> heldComponents() const { return {0, 0}; }
 };
 
 }  // namespace grainpile::integrate

@@ -4,6 +4,9 @@
  * accelerations of a model::System as the force engine evaluates them (every phase of
  * Dynamics forwards to engine::ForceEngine), plus optional auxiliary components supplied by
  * a callback (e.g. a filtered roughness carried as an extra ODE variable).
+ * Model C's own components (System::modelAuxCount(): angles, spins, the contact table) come
+ * first among the auxiliary ones; the callback's follow them: it is handed the rates from
+ * that point (auxDot[0] is the first of its own).
  */
 #include <functional>
 #include <memory>
@@ -30,7 +33,7 @@ class SystemDynamics final : public Dynamics {
         auxRates_(std::move(auxRates)) {}
 
   std::size_t grainCount() const override { return engine_.grainCount(); }
-  std::size_t auxCount() const override { return auxCount_; }
+  std::size_t auxCount() const override { return engine_.system().modelAuxCount() + auxCount_; }
   bool needsCheck(const double* y, std::size_t lo, std::size_t hi) const override {
     return engine_.needsCheck(y, lo, hi);
   }
@@ -50,8 +53,14 @@ class SystemDynamics final : public Dynamics {
     parts[1] = engine_.part(1);
   }
   void auxRates(double t, const double* y, double* auxDot) const override {
-    if (auxRates_) auxRates_(t, y, auxDot);
+    const std::size_t model = engine_.system().modelAuxCount();
+    if (model > 0) engine_.modelRates(t, y, auxDot);
+    if (auxRates_) auxRates_(t, y, auxDot + model);
   }
+  void auxTolerances(double atolPosition, double atolVelocity, double* atol) const override;
+  bool updatesBetweenSteps() const override { return engine_.system().frictional(); }
+  void betweenSteps(double t, double* y) const override { engine_.updateContacts(t, y); }
+  std::pair<std::size_t, std::size_t> heldComponents() const override;
   bool velocityDependent() const override { return engine_.system().velocityDependent(); }
   const model::System& system() const { return engine_.system(); }
   engine::ForceEngine& engine() const { return engine_; }

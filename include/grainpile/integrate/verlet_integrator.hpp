@@ -35,6 +35,9 @@
  * bitwise those of one thread. Every 16384 steps the integrator times 64 steps on two
  * threads and 64 on one (the time between steps) and keeps the faster for the rest of the
  * period: on a virtual machine the second core does not always pay.
+ * Dynamics::betweenSteps() runs on the integrator's own solution at its start and after every
+ * step (after the aux components' update); the held components are handed out at the step
+ * end's values, never interpolated.
  * A stopping event returns the interpolant at the crossing without moving the step state;
  * the crossings of the current step that lie later are reported by the next advance().
  */
@@ -130,6 +133,8 @@ class VerletIntegrator final : public Integrator {
   bool anyDynamics_ = false;
   std::vector<Crossing> crossings_;  ///< work space of findCrossings
   mutable State sample_;  ///< interpolated state for observers and root functions
+  std::pair<std::size_t, std::size_t> held_{0, 0};  ///< Dynamics::heldComponents() of the start
+  bool betweenSteps_ = false;                       ///< Dynamics::updatesBetweenSteps() of the start
   std::unique_ptr<TwoThreads> threads_;  ///< with threads = 2
 };
 

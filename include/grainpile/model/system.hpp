@@ -16,6 +16,14 @@
  * lowestPotentialEnergy).
  * The System describes; evaluating its forces over a state is the force engine's work
  * (engine::ForceEngine).
+ *
+ * Model C (friction and rotation, docs/physics.md "Model C") carries more than positions and
+ * velocities: after the 4N mechanical values, its model components (modelAuxCount()) are
+ *   [ phi_0..phi_{N-1} | omega_0..omega_{N-1} | xi (kSlots per grain) | code (kSlots per grain) ]
+ * the angle [rad] and the angular velocity [rad/s] of each grain, and its table of contact
+ * slots: the tangential spring elongation xi [m] of each slot and the code of its partner
+ * (ContactCode, a small integer held as a double, constant between step ends). Any
+ * auxiliary components of observers follow them.
  */
 #include <cstddef>
 #include <memory>
@@ -29,8 +37,22 @@
 
 namespace grainpile::model {
 
+/// The partner of a model C contact slot, as stored in its code component.
+struct ContactCode {
+  static constexpr double kEmpty = -1.0;
+  static constexpr double kLeftWall = -2.0;
+  static constexpr double kRightWall = -3.0;
+  static constexpr double kFloor = -4.0;  ///< the cosine base's floor
+  // >= 0: a grain j (< N, the slot's owner i < j), or N + b: base disk b.
+};
+
 class System {
  public:
+  /// Model C: contact slots per grain (grain pairs it owns, i.e. whose other grain has the
+  /// larger index, base disks, walls, the floor), all within the slot margin of it. More is a
+  /// blow-up naming the grain.
+  static constexpr std::size_t kSlots = 10;
+
   /// @throws ConfigError for invalid parameters
   System(const ModelParams& params, const Pile& pile);
   System(const System&) = delete;
@@ -65,6 +87,9 @@ class System {
     return exp6_ ? f(*exp6_) : f(*hertz_);
   }
 
+  /// Models B and C: the Hertz normal law (null for model A).
+  const HertzLaw* hertzLaw() const { return hertz_.get(); }
+
   /// Tilt of the box [rad]; gravity in the box frame is g (sin Theta, -cos Theta).
   /// @throws ConfigError unless |theta| < pi/2
   void setTilt(double theta);
@@ -82,6 +107,26 @@ class System {
   /// Whether the accelerations depend on the velocities (dashpots, wall eta, drag).
   bool velocityDependent() const;
 
+  /// Model C: friction and rotation.
+  bool frictional() const { return params_.type == ModelType::C; }
+  /// Model components after the 4N mechanical ones (layout above): (2 + 2 kSlots) N for
+  /// model C, 0 for A and B.
+  std::size_t modelAuxCount() const { return frictional() ? (2 + 2 * kSlots) * grainCount() : 0; }
+  /// Offsets into y of the model C blocks.
+  std::size_t angleOffset() const { return 4 * grainCount(); }
+  std::size_t spinOffset() const { return 5 * grainCount(); }
+  std::size_t elongationOffset() const { return 6 * grainCount(); }
+  std::size_t codeOffset() const { return (6 + kSlots) * grainCount(); }
+  /// Moment of inertia of each grain, m r^2 / 2 (a disk) [kg m^2].
+  const std::vector<double>& inertia() const { return inertia_; }
+  /// The model components of a state at rest with no contact recorded (modelAuxCount()
+  /// values: angles and spins 0, every slot empty).
+  std::vector<double> initialModelAux() const;
+  /// A contact slot's margin: a partner closer than this gap gets a slot [m] (half the
+  /// neighbour-list skin).
+  double slotMargin() const { return 0.5 * params_.neighbourSkin * sigma_; }
+
+  /// Translational plus (model C) rotational kinetic energy [J].
   double kineticEnergy(const double* y) const;
   /**
    * A lower bound on the potential energy over every state the blow-up checks allow, at the
@@ -96,7 +141,7 @@ class System {
  private:
   ModelParams params_;
   double bottomLayerHeight_, sigma_;
-  std::vector<double> radius_, mass_, invMass_;
+  std::vector<double> radius_, mass_, invMass_, inertia_;
   Walls walls_;
   BaseRow baseRow_;
   CosineBase cosine_;

@@ -89,21 +89,23 @@ class FilteredRoughness {
   /// @param sets the grains: surface for SurfaceWidth, topLayers for Eq6
   /// @param grainCount N of the states y
   /// @param filterTime tau_f [s]
+  /// @param modelAux the model's components before z (System::modelAuxCount(); 0 for A, B)
   /// @throws ConfigError if the set the signal reads is empty or filterTime is not > 0
   FilteredRoughness(const observe::SurfaceSets& sets, std::size_t grainCount, RoughnessSignal signal,
-                    double filterTime);
+                    double filterTime, std::size_t modelAux = 0);
   /// R(y) [m]
   double signal(const double* y) const;
-  /// dz/dt for the state y, z = y[4N].
-  double rate(const double* y) const { return (signal(y) - y[4 * grainCount_]) / filterTime_; }
+  /// dz/dt for the state y, z = y[4N + modelAux].
+  double rate(const double* y) const { return (signal(y) - y[zIndex_]) / filterTime_; }
   /// g(y) = R(y) - z: its upward zero crossings are the minima of z.
-  double minimumFunction(const double* y) const { return signal(y) - y[4 * grainCount_]; }
+  double minimumFunction(const double* y) const { return signal(y) - y[zIndex_]; }
 
  private:
   std::vector<std::size_t> grains_;
   std::size_t grainCount_;
   RoughnessSignal signal_;
   double filterTime_;
+  std::size_t zIndex_;
 };
 
 /// The events of a tilt.

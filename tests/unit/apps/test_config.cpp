@@ -59,7 +59,8 @@ std::string toToml(const json& v) {
 /// The overrides a key needs to be read and accepted (its model, its integrator, ...).
 std::vector<std::string> contextFor(const KeySpec& spec) {
   std::vector<std::string> sets;
-  if (spec.model == ModelType::B) sets.push_back("model.type=\"B\"");
+  if (!spec.forModel(ModelType::A))
+    sets.push_back(std::string("model.type=\"") + modelName(spec.models.back()) + "\"");
   const std::string k = spec.key;
   if (k == "integrator.fixed_step" || k == "integrator.rtol" || k.rfind("integrator.atol", 0) == 0 ||
       k == "integrator.table" || k == "integrator.max_step")
@@ -122,7 +123,7 @@ TEST_CASE("Each key not set by a preset reads back as the struct's default", "[a
     RunConfig structs;  // default-constructed: the structs' own initialisers
     structs.model.type = type;
     for (const KeySpec& spec : schema()) {
-      if (spec.model && *spec.model != type) {
+      if (!spec.forModel(type)) {
         const std::string section = spec.key.substr(0, spec.key.find('.'));
         const bool recorded = c.resolved.contains(section) && c.resolved.at(section).contains(spec.key.substr(section.size() + 1));
         CHECK_FALSE(recorded);
@@ -192,8 +193,8 @@ TEST_CASE("A value of the wrong type or out of range names the key and what it a
         "observe.roughness_snapshots must be an integer in [2, 1000] (got floating)");
   CHECK(errorOf({"integrator.threads=3"}) == "integrator.threads must be 1 or 2 (got 3)");
   CHECK(errorOf({"output.snapshots=3"}) == "output.snapshots must be true or false (got integer)");
-  CHECK(errorOf({"model.type=\"C\""}) == "model.type must be one of A | B (got \"C\")");
-  CHECK(errorOf({"model.type=1"}) == "model.type must be one of A | B (got integer)");
+  CHECK(errorOf({"model.type=\"D\""}) == "model.type must be one of A | B | C (got \"D\")");
+  CHECK(errorOf({"model.type=1"}) == "model.type must be one of A | B | C (got integer)");
   CHECK(errorOf({"pile.initial_state=1"}) == "pile.initial_state must be a string (got integer)");
   CHECK(errorOf({"pile.layers=[5, 2]"}) == "pile.layers must be at least 1 layer, each in [3, 100000] grains (got 2)");
   CHECK(errorOf({"pile.layers=[]"}) == "pile.layers must be at least 1 layer, each in [3, 100000] grains (got [])");
@@ -281,7 +282,7 @@ TEST_CASE("A saved configuration reads back the same, with old or new names", "[
   const RunConfig resumed = configFromResolved(old);
   CHECK(resumed.resolved == old);  // kept as saved: the run goes on naming one configuration
   for (const KeySpec& spec : schema())
-    if (!spec.model || *spec.model == ModelType::A) {
+    if (spec.forModel(ModelType::A)) {
       INFO(spec.key);
       CHECK(spec.get(resumed) == spec.get(current));
     }
