@@ -8,8 +8,9 @@ time t_aval and the roughness minimum t_W behave as the paper says.
 
 STUDY is map (the preparation map), epoch (the chosen preparation at EPOCH_SEEDS seeds), rest
 (the same with a quench before every tilt, so that each starts from rest), tolerance (ARKODE
-at looser tolerances, for the presets' default) or verlet (the chosen preparations with Verlet, dt = 2e-6 s, VERLET_SEEDS seeds, model A at eta 0.95
-and 0.5 and model B, for the paper's table); default map and epoch, in that order. `run` launches `grainpile ensemble` per point (resumable: run
+at looser tolerances, for the presets' default), verlet (the chosen preparations with Verlet, dt = 2e-6 s, VERLET_SEEDS seeds, model A at eta 0.95
+and 0.5 and model B, for the paper's table) or friction (model C at FRICTIONS on the jittered
+lattice and on model B's chosen preparation); default map and epoch, in that order. `run` launches `grainpile ensemble` per point (resumable: run
 the same command again to continue); `report` reads the member runs and writes
 validation/results/onset/ (tables in Markdown and CSV, figures).
 
@@ -57,6 +58,18 @@ Everything below is fixed before any of these runs was looked at:
   at rtol 1e-5 and 1e-4 (WORK/tol/{A,B}/bs3-rtol{R}), judged by the same criteria; the
   default is then, of the configurations that reproduce Verlet, the one with the fewest
   force evaluations per member.
+- The friction study (issue "Model C", fixed before its runs): model C (model B's normal law,
+  e 0.75, plus friction mu and rotation; kappa 2/7, zeta_t 0.5) at mu in FRICTIONS, FRICTION_SEEDS
+  seeds each (1-8), on two preparations: the map's spread 0 (the monodisperse lattice at
+  spacing 1.02 with the jitter; frictionless, both models slide at 30 degrees) and model B's
+  chosen preparation (spread 0.05, paper-C's pile); WORK/friction/{lattice,pile}/mu{mu}.
+  ARKODE DP45 at rtol 1e-5 (paper-B's and paper-C's), protocol.tilt_max 45 (friction may
+  hold the lattice past 35), everything else as the epoch study. Reported per ensemble: the
+  seeds that slid by 45 degrees, Theta_aval (mean +- sd), t_aval (median, in the paper's
+  window), and the t_W <= t_aval count against the null of the tilt before (the epoch
+  study's rule and test). mu = 0 is model C's own frictionless reference (model B's forces
+  bitwise; ARKODE's error norm also counts the rotation and slot components, so the steps
+  differ from model B's).
 - The superposed epoch: Delta W(t) = (W(t) - W(t_aval)) / N' (per top-layer grain, in
   sigma) against t - t_aval in [-0.15, 0.1] s, averaged over the seeds that have the
   time, with a 95 % bootstrap band over seeds (2000 resamples, seed 1); the control is the
@@ -111,12 +124,20 @@ TOLERANCES = ["1e-5", "1e-4"]  # the tolerance study (rtol 1e-6 is the epoch stu
 BS3 = "BOGACKI_SHAMPINE_4_2_3"  # the tolerance study's second table
 REST = {"protocol.quench_time": "0.5"}  # the rest study: a quench of at most the settling time
 JITTER = "1.5e-5"  # the quick preset's displacement amplitude [m], every spread
+FRICTIONS = ["0", "0.1", "0.3", "0.5"]  # the friction study's mu
+FRICTION_SEEDS = 8
+FRICTION = {"integrator.rtol": "1e-5", "protocol.tilt_max": "45"}
+FRICTION_PREPARATIONS = {"lattice": "0", "pile": "0.05"}  # size spread of each
 EPOCH_WINDOW = (-0.15, 0.1)
 PAPER_T_AVAL = (0.05, 0.075)
 
 
+MODEL_C = {"model.type": "C", "model.restitution": "0.75"}  # the friction study's (mu per ensemble)
+
+
 def point_settings(model, spread):
-    return {**PILE, **MODELS[model], "pile.size_spread": spread, "pile.displacement_amplitude": JITTER}
+    return {**PILE, **(MODEL_C if model == "C" else MODELS[model]), "pile.size_spread": spread,
+            "pile.displacement_amplitude": JITTER}
 
 
 def point_dir(work, model, spread):
@@ -705,6 +726,12 @@ def main():
                 for model in ("B", "A"):
                     status = status or run_point(exe, work, model, chosen_spread(work, model), EPOCH_SEEDS, args.jobs,
                                                  log, out=Path(work) / "rest" / model, extra=REST)
+            elif study == "friction":
+                for prep, spread in FRICTION_PREPARATIONS.items():
+                    for mu in FRICTIONS:
+                        status = status or run_point(exe, work, "C", spread, FRICTION_SEEDS, args.jobs, log,
+                                                     out=Path(work) / "friction" / prep / f"mu{mu}",
+                                                     extra={**FRICTION, "model.friction": mu})
             elif study == "tolerance":
                 for table, prefix in (("DORMAND_PRINCE_7_4_5", "rtol"), (BS3, "bs3-rtol")):
                     for rtol in TOLERANCES:
