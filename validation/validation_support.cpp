@@ -18,15 +18,18 @@ namespace grainpile::validation {
 Options parseOptions(int argc, char** argv, const std::string& caseName) {
   Options options;
   const std::string usage = "usage: " + caseName +
-                            " [--quick] [--out DIR]\n"
-                            "  --quick    the ctest subset (small problems, seconds)\n"
-                            "  --out DIR  write the case's CSV files into DIR\n";
+                            " [--quick] [--out DIR] [--only TEXT]\n"
+                            "  --quick      the ctest subset (small problems, seconds)\n"
+                            "  --out DIR    write the case's CSV files into DIR\n"
+                            "  --only TEXT  only the problems whose name contains TEXT (cases that have several)\n";
   for (int k = 1; k < argc; ++k) {
     const std::string arg = argv[k];
     if (arg == "--quick") {
       options.quick = true;
     } else if (arg == "--out" && k + 1 < argc) {
       options.outDir = argv[++k];
+    } else if (arg == "--only" && k + 1 < argc) {
+      options.only = argv[++k];
     } else if (arg == "--help" || arg == "-h") {
       std::cout << usage;
       std::exit(0);
@@ -99,7 +102,7 @@ RunOutcome run(integrate::Integrator& integrator, const model::System& system,
                const State& initial, double tEnd, observe::Observer* observer) {
   integrate::SystemDynamics dynamics(system);
   RunOutcome out;
-  out.final = initial;
+  out.final = withModelComponents(system, initial);
   const Stopwatch watch;
   // The error is measured at tEnd: ARKODE lands its last step there rather than handing
   // out its dense output (Integrator::landAt); Verlet interpolates either way.
@@ -113,6 +116,17 @@ RunOutcome run(integrate::Integrator& integrator, const model::System& system,
   out.wallSeconds = watch.seconds();
   out.work = integrator.stats();
   return out;
+}
+
+State withModelComponents(const model::System& system, const State& initial) {
+  const std::size_t n = initial.grainCount, m = system.modelAuxCount();
+  if (m == 0 || initial.auxCount == m) return initial;
+  State s(n, m);
+  std::copy(initial.values.begin(), initial.values.begin() + long(4 * n), s.values.begin());
+  const std::vector<double> aux = system.initialModelAux();
+  std::copy(aux.begin(), aux.end(), s.values.begin() + long(4 * n));
+  s.time = initial.time;
+  return s;
 }
 
 integrate::ArkodeParams arkodeParams(const std::string& table, double rtol, double fixedStep) {

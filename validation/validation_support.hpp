@@ -33,6 +33,7 @@ constexpr double kSigma = 2e-3;  ///< grain diameter of every problem here [m]
 struct Options {
   bool quick = false;
   std::string outDir;  ///< where CSV files go; empty: none written
+  std::string only;    ///< run only the problems whose name contains this (empty: all)
 };
 /// Parses the options; prints usage and exits 0 on --help, 2 on anything unknown.
 Options parseOptions(int argc, char** argv, const std::string& caseName);
@@ -98,6 +99,10 @@ RunOutcome run(integrate::Integrator& integrator, const model::System& system,
 /// switches the error control off.
 integrate::ArkodeParams arkodeParams(const std::string& table, double rtol,
                                      double fixedStep = 0.0);
+
+/// initial with the model's own components after the 4N mechanical values (model C: angles
+/// and spins 0, no contact recorded), unless it has them already.
+State withModelComponents(const model::System& system, const State& initial);
 
 /// Largest distance between the positions of the same grain in a and b, in units of sigma.
 double maxPositionDifference(const State& a, const State& b);

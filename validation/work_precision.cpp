@@ -10,14 +10,15 @@ Reference:   GSL rk8pd (gsl_reference.hpp) at rtol 1e-13 (3 x 20 pile, chain) or
 Integrators: Verlet dt = 1e-5 ... 1e-8 s (chain: 1.6e-5 ... 1.25e-7 s in steps of sqrt 2);
              ARKODE BOGACKI_SHAMPINE_4_2_3,
              DORMAND_PRINCE_7_4_5, VERNER_8_5_6, FEHLBERG_13_7_8 at rtol = 1e-3 ... 1e-10
+             (model C: Verlet 1e-5 ... 3e-8 s, rtol 1e-3 ... 1e-9, against Verlet at 1e-9 s)
              (atol = rtol x (1 mm, 1 m/s)); each table also at fixed steps h (error control
              off) for the orders (chain: h = 4e-4 ... 1e-6 s in steps of sqrt 2; pile:
              1.6e-5 s halved 5 times). Quick mode: fewer pile points, the 3 x 20 pile only
 Problems:    pile: touching lattice, tilt 15 deg, random velocities in [-0.02, 0.02] m/s,
              2 ms (within the predictability time of reference_crosscheck), 3 x 20 pile and
              (full) 1196 grains; model A eta = 0, model B e = 1, model B e = 0.75, model A
-             eta = 0.95 (default switch speed), and (full, 3 x 20) model A eta = 0.95 with
-             the literal switch.
+             eta = 0.95 (default switch speed), (full, 3 x 20) model A eta = 0.95 with
+             the literal switch, and (3 x 20) model C at mu 0.3, e 0.75.
              smooth chain: 20 grains in a row between the walls compressed to 0.97 sigma,
              gravity off, random x velocities in [-0.1, 0.1] m/s, 5 ms: no contact opens or
              closes, every force is analytic along the path; model A eta = 0, model B e = 1,
@@ -267,6 +268,44 @@ int main(int argc, char** argv) {
       s.fitTail = 0;
       s.asserted = false;
       studies.push_back(s);
+    }
+
+    // Model C (friction mu 0.3 and rotation): its contact table changes between steps, which
+    // GSL's integrator cannot do; the reference is Verlet at dt = 1e-9 s. With e 0.75 and the
+    // default tangential dashpot (forces that jump at first contact, like model B's e 0.75),
+    // and (full) with e 1 and no tangential dashpot (what is left: the Coulomb switch).
+    for (const bool damped : {true, false}) {
+      if (!damped && !full) continue;
+      Study s;
+      s.problem.name = damped ? "pile 3x20 C mu=0.3" : "pile 3x20 C mu=0.3 e=1 zeta=0";
+      s.problem.model = modelB(damped ? 0.75 : 1.0);
+      s.problem.model.type = ModelType::C;
+      s.problem.model.friction.friction = 0.3;
+      if (!damped) s.problem.model.friction.tangentialDamping = 0.0;
+      s.problem.pile = perturbedLattice({20, 19, 20}, 0.02, 11);
+      s.problem.tiltDeg = 15.0;
+      s.problem.duration = kDuration;
+      const double refDt = full ? 1e-9 : 1e-8;
+      s.reference = [p = s.problem, refDt](const model::System& sys) {
+        integrate::VerletIntegrator fine({refDt});
+        return run(fine, sys, p.pile.initial, p.duration);
+      };
+      s.referenceName = "verlet dt=" + fmt(refDt);
+      s.verletSteps = full ? std::vector<double>{1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8} : std::vector<double>{1e-5, 1e-6, 1e-7};
+      s.rtols = full ? decades(1e-3, 1e-9) : std::vector<double>{1e-4, 1e-6};
+      s.fixedSteps = halving(1.6e-5, full ? 5 : 2);
+      s.fitLo = full ? 1e-7 : 1e-6;
+      s.fitHi = 1e-2;
+      s.fitTail = 0;
+      s.asserted = false;
+      studies.push_back(s);
+    }
+    if (!options.only.empty()) {
+      std::vector<Study> chosen;
+      for (const Study& s : studies)
+        if (s.problem.name.find(options.only) != std::string::npos) chosen.push_back(s);
+      if (chosen.empty()) throw Error("--only " + options.only + ": no problem of that name");
+      studies = chosen;
     }
 
     Table runs("work_precision: final-state error against the reference (metric: max |r - r_ref| / sigma)",

@@ -20,6 +20,21 @@ Friction::Friction(const System& system)
       kappa_(system.params().friction.tangentialStiffness),
       zeta_(system.params().friction.tangentialDamping) {}
 
+double Friction::decode(double c, std::size_t i) const {
+  const double r = std::nearbyint(c);
+  const std::size_t n = system_.grainCount();
+  const bool row = system_.baseType() == BaseType::ImmobileRow;
+  if (r >= 0.0) {
+    if (!(r < double(n + system_.baseRow().x().size()))) return ContactCode::kEmpty;
+    const auto k = static_cast<std::size_t>(r);
+    if (k < n) return k > i ? r : ContactCode::kEmpty;
+    return row ? r : ContactCode::kEmpty;
+  }
+  if (r == ContactCode::kLeftWall || r == ContactCode::kRightWall) return r;
+  if (r == ContactCode::kFloor && !row) return r;
+  return ContactCode::kEmpty;
+}
+
 Friction::Contact Friction::contact(const double* y, std::size_t i, double code, double& gap) const {
   const std::size_t n = system_.grainCount();
   const double* x = y;
@@ -133,16 +148,17 @@ std::size_t Friction::forces(const double* y, const NeighbourList& list, const C
   };
   const auto hasSlot = [&](std::size_t i, double partner) {
     for (std::size_t k = 0; k < kSlots; ++k)
-      if (code[i * kSlots + k] == partner) return true;
+      if (decode(code[i * kSlots + k], i) == partner) return true;
     return false;
   };
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t k = 0; k < kSlots; ++k) {
       const std::size_t s = i * kSlots + k;
       rate[s] = 0.0;
-      if (code[s] == ContactCode::kEmpty) continue;
+      const double partner = decode(code[s], i);
+      if (partner == ContactCode::kEmpty) continue;
       double gap;
-      const Contact c = contact(y, i, code[s], gap);
+      const Contact c = contact(y, i, partner, gap);
       if (!c.touching) continue;
       double ft;
       law(c, xi[s], ft, rate[s]);
@@ -190,9 +206,10 @@ double Friction::springEnergy(const double* y) const {
   const double* code = y + system_.codeOffset();
   double e = 0.0;
   for (std::size_t s = 0; s < n * kSlots; ++s) {
-    if (code[s] == ContactCode::kEmpty) continue;
+    const double partner = decode(code[s], s / kSlots);
+    if (partner == ContactCode::kEmpty) continue;
     double gap;
-    const Contact c = contact(y, s / kSlots, code[s], gap);
+    const Contact c = contact(y, s / kSlots, partner, gap);
     if (c.touching) e += 0.5 * c.kt * xi[s] * xi[s];
   }
   return e;
@@ -203,9 +220,14 @@ std::size_t Friction::updateSlots(double t, double* y, const NeighbourList& list
   double* xi = y + system_.elongationOffset();
   double* code = y + system_.codeOffset();
   const double margin = system_.slotMargin();
-  // Release: not touching, xi = 0; beyond the margin, the slot is free.
+  // Release: not touching, xi = 0; beyond the margin, the slot is free. (Codes are written
+  // back as exact integers.)
   for (std::size_t s = 0; s < n * kSlots; ++s) {
-    if (code[s] == ContactCode::kEmpty) continue;
+    code[s] = decode(code[s], s / kSlots);
+    if (code[s] == ContactCode::kEmpty) {
+      xi[s] = 0.0;
+      continue;
+    }
     double gap;
     contact(y, s / kSlots, code[s], gap);
     if (gap >= 0.0) xi[s] = 0.0;

@@ -68,8 +68,15 @@ class Friction {
     double armI = 0, armJ = 0;
     long partner = -1;   ///< grain index, or -1 for a base disk, wall or floor
   };
-  /// The contact of grain i with the partner of code c; gap (the distance to touching [m],
-  /// < 0 touching) into gap.
+  /// The partner code c of a slot of grain i as it must be read: c rounded to the nearest
+  /// integer if that names a partner grain i may have (a grain j > i, a base disk of the
+  /// row base, a wall, the floor of the cosine base), else kEmpty. A state an integrator
+  /// hands the forces may hold codes between two step ends' values (ARKODE evaluates the
+  /// right-hand side at interpolated states for its dense output): those read as empty or as
+  /// the nearest valid partner, and touch only the output's interpolant, never the steps.
+  double decode(double c, std::size_t i) const;
+  /// The contact of grain i with the partner of (decoded) code c; gap (the distance to
+  /// touching [m], < 0 touching) into gap.
   Contact contact(const double* y, std::size_t i, double code, double& gap) const;
   /// F_t on grain i along t, and xi' of the slot (elongation xi).
   void law(const Contact& c, double xi, double& ft, double& rate) const;

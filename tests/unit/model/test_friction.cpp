@@ -335,3 +335,39 @@ TEST_CASE("Model C: a full contact table stops the run with the grain and the ti
     CHECK(e.grain() == 0);
   }
 }
+
+TEST_CASE("Model C reads a slot code between two step ends' values as the nearest valid partner or none", "[model][friction]") {
+  // ARKODE's dense output evaluates the forces at interpolated states, whose codes may lie
+  // between two step ends' (a run once met 823.444 in grain 823's table: itself).
+  const model::Pile pile = test::smallPile({12, 11, 12}, 1e-5, 5, 0.02, 1.0);
+  model::System sys(modelC(0.3, 0.75, 0.5), pile);
+  sys.setTilt(0.3);
+  engine::ForceEngine engine(sys);
+  integrate::SystemDynamics dyn(engine);
+  State clean = withModel(sys, pile.initial);
+  engine.updateContacts(0.0, clean.data());
+  const std::size_t n = pile.grainCount(), slots = model::System::kSlots;
+  for (std::size_t k = 0; k < n * slots; ++k) clean.values[sys.elongationOffset() + k] = clean.values[sys.codeOffset() + k] >= 0 ? 1e-7 : 0.0;
+  State noisy = clean;
+  std::size_t free = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < slots; ++k) {
+      double& c = noisy.values[sys.codeOffset() + i * slots + k];
+      if (c != model::ContactCode::kEmpty) c += 1e-13;  // a valid partner, off by rounding
+      else if (free++ % 2 == 0) c = double(i) + 0.444;    // an empty slot reading as itself
+      else c = -0.6;                                      // or as a code that names nothing
+    }
+  }
+  std::vector<double> a(noisy.size()), b(noisy.size());
+  dyn.rhs(0.0, clean.data(), a.data());
+  dyn.rhs(0.0, noisy.data(), b.data());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    INFO("component " << k);
+    REQUIRE(std::isfinite(b[k]));
+  }
+  std::size_t differing = 0, first = 0;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (a[k] != b[k] && differing++ == 0) first = k;
+  INFO("first differing component " << first << " of " << a.size() << " (" << a[first] << " vs " << b[first] << ")");
+  CHECK(differing == 0);
+}
