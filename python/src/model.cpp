@@ -33,6 +33,26 @@ void requireGrains(const State& s, const model::System& system) {
   if (s.grainCount != system.grainCount())
     throw ConfigError("the state has " + std::to_string(s.grainCount) + " grains, the system " +
                       std::to_string(system.grainCount()));
+  if (s.auxCount < system.modelAuxCount())
+    throw ConfigError("model C needs the state's angles, spins and contact table (" +
+                      std::to_string(system.modelAuxCount()) + " components after the grains; the state has " +
+                      std::to_string(s.auxCount) + "): use system.model_state(state)");
+}
+
+/// The state with the model's own components after the grains (model C: angles and spins 0,
+/// no contact recorded), unless it has them.
+State modelState(const model::System& system, const State& s) {
+  if (s.grainCount != system.grainCount())
+    throw ConfigError("the state has " + std::to_string(s.grainCount) + " grains, the system " +
+                      std::to_string(system.grainCount()));
+  const std::size_t n = s.grainCount, m = system.modelAuxCount();
+  if (s.auxCount >= m) return s;
+  State out(n, m);
+  std::copy(s.values.begin(), s.values.begin() + long(4 * n), out.values.begin());
+  const std::vector<double> aux = system.initialModelAux();
+  std::copy(aux.begin(), aux.end(), out.values.begin() + long(4 * n));
+  out.time = s.time;
+  return out;
 }
 
 /// The engine's accelerations at the state as an (N, 2) array; timesMass: the forces m_i a_i.
@@ -176,6 +196,17 @@ void bindModel(py::module_& m) {
       .def_property_readonly("tsuji_coefficient", [](const System& s) { return s.system->tsujiCoefficient(); })
       .def_property_readonly("velocity_dependent", [](const System& s) { return s.system->velocityDependent(); })
       .def("lowest_potential_energy", [](const System& s) { return s.system->lowestPotentialEnergy(); })
+      .def_property_readonly("model", [](const System& s) { return modelName(s.system->params().type); }, "A, B or C")
+      .def("model_state", [](const System& s, const State& st) { return modelState(*s.system, st); }, py::arg("state"),
+           "the state with the model's own components (model C: angles and spins 0, no contact recorded; "
+           "A and B: the state itself), what the integrators and the forces of model C need")
+      .def("spins", [](const System& s, const State& st) {
+        requireGrains(st, *s.system);
+        const std::size_t n = st.grainCount;
+        std::vector<double> w(n, 0.0);
+        if (s.system->frictional()) std::copy_n(st.data() + s.system->spinOffset(), n, w.begin());
+        return py::array_t<double>(py::ssize_t(n), w.data());
+      }, py::arg("state"), "angular velocities omega_i [rad/s] (0 for models A and B)")
       .def("accelerations", [](System& s, const State& st) { return accelerations(s, st, false); }, py::arg("state"),
            "(N, 2) accelerations [m/s^2] at the state (all forces over m_i)")
       .def("forces", [](System& s, const State& st) { return accelerations(s, st, true); }, py::arg("state"),

@@ -86,3 +86,30 @@ def test_a_blow_up_is_a_numerical_error(cfg):
     assert "try a smaller integrator.dt" in str(e.value)
     assert 0 < e.value.time <= 0.05 and isinstance(e.value, grainpile.Error)
     assert e.value.grain is None or 0 <= e.value.grain < system.grain_count
+
+
+def test_model_c_through_the_module_spins_a_disk_down_to_rolling():
+    """Model C from a configuration: a disk spun at omega_0 on the flat floor of a cosine base
+    of zero amplitude ends rolling at v = -omega_0 r / 3 (the lever arm r - delta makes it
+    0.04 % more)."""
+    cfg = grainpile.Config(**{**SMALL, "model.type": "C", "model.friction": 0.3, "base.type": "cosine",
+                              "base.amplitude": 0.0})
+    r, m = cfg["grain.radius"], cfg["grain.mass"]
+    floor = 0.5 * np.sqrt(3.0) * 2 * r - r
+    delta = 0.5 * (m * cfg["model.gravity"] / cfg["model.normal_stiffness"]) ** (2.0 / 3.0)
+    pos = np.array([[0.03 + r, floor + r - delta]])
+    pile = grainpile.make_pile(cfg, 0.06, pos, np.zeros((1, 2)), [r], [m])
+    system = grainpile.System(cfg, pile)
+    system.drag_rate = 0.0
+    assert system.model == "C"
+    bare = grainpile.State.from_arrays(pos, np.zeros((1, 2)))
+    with pytest.raises(grainpile.ConfigError, match="model_state"):
+        system.kinetic_energy(bare)
+    state = system.model_state(bare)
+    omega0 = 50.0
+    state.aux[1] = omega0  # the layout: angles (N), spins (N), the slots
+    verlet = grainpile.verlet(system, state, dt=1e-6)
+    verlet.advance(0.04)
+    v = state.velocities[0, 0]
+    assert abs(v + omega0 * r / 3) < 3e-3 * omega0 * r / 3
+    assert abs(system.spins(state)[0] * (r - delta) + v) < 1e-3 * abs(v)  # rolling
