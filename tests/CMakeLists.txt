@@ -48,12 +48,12 @@ endif()
 
 # Kill-and-resume and torn checkpoints, for each integrator (needs bash and python3).
 if(TARGET grainpile_app)
-  foreach(method verlet arkode quench)
+  foreach(method verlet arkode quench verlet-c arkode-c)
     add_test(NAME cli_resume_${method}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_resume_cli.sh $<TARGET_FILE:grainpile_app> ${method})
   endforeach()
   # Observation is passive: three observation settings, bitwise the same states (issue 15).
-  foreach(method verlet arkode)
+  foreach(method verlet arkode verlet-c arkode-c)
     add_test(NAME cli_passive_${method}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_passive_cli.sh $<TARGET_FILE:grainpile_app> ${method})
   endforeach()

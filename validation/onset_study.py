@@ -639,6 +639,102 @@ def report_tolerance(work, gp):
     return lines
 
 
+def friction_dir(work, prep, mu):
+    return Path(work) / "friction" / prep / f"mu{mu}"
+
+
+def report_friction(work, gp, figures):
+    """The friction study (the rules in the module's docstring): a table per preparation and
+    mu, the per-ensemble statistics of seed_lines, and two figures (Theta_aval and tau
+    against mu; the superposed epoch of the paper-like pile at each mu)."""
+    rows, lines, data = [], [], {}
+    for prep, spread in FRICTION_PREPARATIONS.items():
+        for mu in FRICTIONS:
+            d = friction_dir(work, prep, mu)
+            ms = members(d)
+            if not ms:
+                continue
+            seeds = [Seed(m, gp, sigma_of(m)) for m in ms if m.theta is not None]
+            agg = read_rows(d / "aggregate.csv")[0] if (d / "aggregate.csv").is_file() else {}
+            data[(prep, mu)] = (ms, seeds, agg)
+            held = sum(1 for x in seeds if x.held("aval", "W"))
+            with_control = [x for x in seeds if x.control is not None]
+            c_held = sum(1 for x in with_control if x.held("control", "W"))
+            p = fisher_greater(held, len(seeds), c_held, len(with_control)) if with_control else float("nan")
+            ta = [x.t_aval for x in seeds]
+
+            def tau(which):
+                v, se = number(agg.get(f"tau_{which}_pooled")), number(agg.get(f"tau_{which}_pooled_stderr"))
+                tail = agg.get(f"tau_{which}_pooled_tail", "")
+                return f"{v:.2f} ± {se:.2f} (tail {tail})" if v is not None and se is not None else "-"
+            rows.append(f"| {prep} | {mu} | {len(seeds)} of {len(ms)} | {fmt(mean_sd([x.theta for x in seeds]), 2)} | "
+                        + (f"{statistics.median(ta):.3f} ({min(ta):.3f}-{max(ta):.3f}) | "
+                           f"{sum(1 for t in ta if PAPER_T_AVAL[0] <= t <= PAPER_T_AVAL[1])} | " if ta else "- | - | ")
+                        + f"{held} of {len(seeds)} vs {c_held} of {len(with_control)}, p = {p:.2f} | "
+                        f"{tau('below')} | {tau('after')} | {statistics.median(m.summary['wall_s'] for m in ms):.0f} |")
+            lines += seed_lines(f"Model C, {prep} (size spread {spread}), mu {mu}", ms, seeds)
+    if not rows:
+        return []
+    out = ["| preparation | mu | slid by 45 deg | Theta_aval [deg] | t_aval median (range) [s] | t_aval in 0.05-0.075 s | "
+           "t_W <= t_aval on W: avalanche tilt vs the tilt before (Fisher) | tau below (pooled, ± s.e.) | tau after | "
+           "wall per member, median [s] |", "|---|---|---|---|---|---|---|---|---|---|"] + rows + [""] + lines
+    if figures:
+        plot_friction(data, figures)
+        pile = {f"mu {mu}": ("0.05", ms, seeds) for (prep, mu), (ms, seeds, _) in data.items() if prep == "pile" and seeds}
+        if pile:
+            plot_epoch(pile, figures, "epoch_friction.png", "model C on paper-C's pile (spread 0.05), ARKODE rtol 1e-5")
+    return out
+
+
+def plot_friction(data, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for prep, colour in (("lattice", "C0"), ("pile", "C3")):
+        mus, thetas, taus = [], [], {"below": [], "after": []}
+        for mu in FRICTIONS:
+            if (prep, mu) not in data:
+                continue
+            ms, seeds, agg = data[(prep, mu)]
+            x = float(mu)
+            for sd in seeds:
+                axes[0].plot(x + (0.008 if prep == "pile" else -0.008), sd.theta, ".", color=colour, alpha=0.4)
+            m = mean_sd([sd.theta for sd in seeds])
+            if m[0] is not None:
+                mus.append(x)
+                thetas.append(m)
+            for which in taus:
+                v, se = number(agg.get(f"tau_{which}_pooled")), number(agg.get(f"tau_{which}_pooled_stderr"))
+                if v is not None and se is not None:
+                    taus[which].append((x, v, se))
+        label = "jittered lattice (spread 0)" if prep == "lattice" else "paper-C's pile (spread 0.05)"
+        if thetas:
+            axes[0].errorbar(mus, [t[0] for t in thetas], yerr=[t[1] for t in thetas], color=colour, marker="o", capsize=3, label=label)
+        for which, style in (("below", "o-"), ("after", "s--")):
+            if taus[which]:
+                axes[1].errorbar([t[0] for t in taus[which]], [t[1] for t in taus[which]], yerr=[t[2] for t in taus[which]],
+                                 fmt=style, color=colour, capsize=3, label=f"{label}, {which}")
+    axes[0].axhspan(17, 18, color="0.85", label="the paper's 17-18 deg")
+    axes[0].set_xlabel(r"friction $\mu$")
+    axes[0].set_ylabel(r"$\Theta_{aval}$ [deg] (mean $\pm$ sd; dots: seeds)")
+    axes[0].legend(fontsize=8)
+    axes[1].axhline(2.0, color="0.6", lw=0.8)
+    axes[1].axhline(1.5, color="0.6", lw=0.8, ls="--")
+    axes[1].set_xlabel(r"friction $\mu$")
+    axes[1].set_ylabel(r"$	au$ (pooled MLE $\pm$ s.e.)")
+    axes[1].set_yscale("log")
+    axes[1].legend(fontsize=7)
+    some = next(iter(data.values()))[0][0]
+    fig.suptitle(f"Model C: avalanche angle and tau against friction, 8 seeds a point "
+                 f"(grainpile {some.summary.get('grainpile_version')} ({some.summary.get('git_revision')}), validation/onset_study.py)",
+                 fontsize=9)
+    fig.tight_layout()
+    path = out / "friction.png"
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}")
+
+
 def report(args, work):
     RESULTS.mkdir(parents=True, exist_ok=True)
     lines = ["# Onset study (generated by validation/onset_study.py report; do not edit)", "",
@@ -657,6 +753,13 @@ def report(args, work):
             lines += ["", "## The tolerance study: which ARKODE tolerance reproduces the Verlet statistics", ""] + tol
     except SystemExit as e:
         lines += ["", f"Tolerance study not reported: {e}"]
+    try:
+        gp = load_module(args.build)
+        fr = report_friction(work, gp, RESULTS)
+        if fr:
+            lines += ["", "## The friction study: model C at mu 0, 0.1, 0.3, 0.5", ""] + fr
+    except SystemExit as e:
+        lines += ["", f"Friction study not reported: {e}"]
     eta = members(Path(work) / "eta0.5")
     if eta:
         slid = [m for m in eta if m.theta is not None]

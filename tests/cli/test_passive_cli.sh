@@ -3,11 +3,17 @@
 # (observe.sample_interval, protocol.check_interval, checkpoint.interval, observe.filter_time)
 # must give bitwise the same state files, the same avalanche and tilt outcomes and the same
 # step counts. Nothing of SUNDIALS may reach the terminal (stderr stays empty).
-# Usage: test_passive_cli.sh /path/to/grainpile verlet|arkode
+# verlet-c, arkode-c: the same with model C (friction mu 0.3 and rotation).
+# Usage: test_passive_cli.sh /path/to/grainpile verlet|arkode|verlet-c|arkode-c
 set -euo pipefail
 
-bin=${1:?usage: test_passive_cli.sh /path/to/grainpile verlet|arkode}
-method=${2:?verlet or arkode}
+bin=${1:?usage: test_passive_cli.sh /path/to/grainpile verlet|arkode|verlet-c|arkode-c}
+method=${2:?verlet, arkode, verlet-c or arkode-c}
+model=()
+if [ "${method%-c}" != "$method" ]; then
+  method=${method%-c}
+  model=(--set model.type=\"C\" --set model.friction=0.3)
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
@@ -17,7 +23,7 @@ fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 # slides in the first tilt or two (so the states after the onset and after roughness minima
 # are compared too).
 args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.03 --set protocol.tilt_start=26.0
-      --set protocol.t_max=0.04 --set protocol.min_time=0.02 --set protocol.post_onset_time=0.01)
+      --set protocol.t_max=0.04 --set protocol.min_time=0.02 --set protocol.post_onset_time=0.01 ${model[@]+"${model[@]}"})
 if [ "$method" = verlet ]; then
   args+=(--set integrator.dt=5e-7)
 else

@@ -4,11 +4,18 @@
 # an uninterrupted run with the same checkpoint positions. Then a torn checkpoint is refused
 # and the previous one, moved into place, resumes the run to the same outputs.
 # quench: Verlet with a quench after every tilt (protocol.quench_time), killed inside a quench.
-# Usage: test_resume_cli.sh /path/to/grainpile verlet|arkode|quench
+# verlet-c, arkode-c: the same with model C (friction mu 0.3 and rotation): the angles, spins
+# and contact table are in the checkpoint too.
+# Usage: test_resume_cli.sh /path/to/grainpile verlet|arkode|quench|verlet-c|arkode-c
 set -euo pipefail
 
-bin=${1:?usage: test_resume_cli.sh /path/to/grainpile verlet|arkode|quench}
-method=${2:?verlet, arkode or quench}
+bin=${1:?usage: test_resume_cli.sh /path/to/grainpile verlet|arkode|quench|verlet-c|arkode-c}
+method=${2:?verlet, arkode, quench, verlet-c or arkode-c}
+model=()
+if [ "${method%-c}" != "$method" ]; then
+  method=${method%-c}
+  model=(--set model.type=\"C\" --set model.friction=0.3)
+fi
 here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -20,7 +27,7 @@ fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 args=(--quiet --set "pile.layers=[20, 19, 20, 19]" --set protocol.settle_time=0.03 --set protocol.tilt_start=26.0
       --set protocol.t_max=0.04 --set protocol.min_time=0.02 --set protocol.post_onset_time=0.01
       --set checkpoint.interval=0.01 --set output.snapshots=true
-      --set "observe.trajectory=[0, 40, 73]" --set observe.trajectory_interval=1e-3)  # samples at the checkpoints too
+      --set "observe.trajectory=[0, 40, 73]" --set observe.trajectory_interval=1e-3 ${model[@]+"${model[@]}"})  # samples at the checkpoints too
 # ARKODE cannot save its step state: it restarts every 10 ms, where its checkpoints lie.
 target=in_tilt
 if [ "$method" = verlet ]; then

@@ -371,3 +371,75 @@ TEST_CASE("Model C reads a slot code between two step ends' values as the neares
   INFO("first differing component " << first << " of " << a.size() << " (" << a[first] << " vs " << b[first] << ")");
   CHECK(differing == 0);
 }
+
+TEST_CASE("Model C: an oblique two-disk collision that sticks oscillates on the two disks' tangential mass", "[model][friction]") {
+  // Two disks, no gravity, e = 1, no tangential dashpot, mu so large that the contact never
+  // slides. The slip velocity v_t of the contact points obeys, with the spring's elongation
+  // u (u' = v_t), the spin omega of each disk and the overlap delta (d = 2r - delta):
+  //   v_t' = -k_t u / m_t + (w / d) delta' + delta' omega,  1/m_t = 2/m + 2 a^2 / I,
+  //   omega' = a k_t u / I,   m_eff delta'' = -k_n delta^{3/2} - m_eff w^2 / d,
+  // k_t = kappa (3/2) k_n delta^{1/2}, a = r - delta/2, w = v_t + 2 a omega the centres'
+  // relative tangential velocity (the terms in w and omega: the contact normal turns and
+  // the lever arm shortens during the contact). Integrated by RK4 in the test, these give
+  // the slip velocity at separation; kappa = 5 makes it several half-periods of k_t on m_t.
+  const double vn = 0.1, vt = 0.01, kappa = 5.0;
+  ModelParams p = modelC(1e6, 1.0, 0.0);
+  p.friction.tangentialStiffness = kappa;
+  const double meff = 0.5 * kM, inertia = 0.5 * kM * kR * kR;
+  auto rates = [&](const double* s, double* d) {
+    // s: delta, delta', u, v_t, omega
+    const double delta = std::max(s[0], 0.0), arm = kR - 0.5 * delta, dist = 2 * kR - s[0];
+    const double kt = kappa * 1.5 * kK * std::sqrt(delta);
+    const double w = s[3] + 2 * arm * s[4];
+    d[0] = s[1];
+    d[1] = -kK * delta * std::sqrt(delta) / meff - w * w / dist;
+    d[2] = s[3];
+    d[3] = -kt * s[2] * (2.0 / kM + 2.0 * arm * arm / inertia) + (w / dist) * s[1] + s[1] * s[4];
+    d[4] = arm * kt * s[2] / inertia;
+  };
+  // The engine's t for disk 0 (left of disk 1) points along -y: the initial slip is -vt.
+  double s[5] = {0.0, vn, 0.0, -vt, 0.0};
+  const double tc = model::hertzContactTime(kK, meff, vn);
+  const double h = tc / 200000;
+  for (int step = 0; step < 400000; ++step) {
+    double k1[5], k2[5], k3[5], k4[5], tmp[5];
+    rates(s, k1);
+    for (int q = 0; q < 5; ++q) tmp[q] = s[q] + 0.5 * h * k1[q];
+    rates(tmp, k2);
+    for (int q = 0; q < 5; ++q) tmp[q] = s[q] + 0.5 * h * k2[q];
+    rates(tmp, k3);
+    for (int q = 0; q < 5; ++q) tmp[q] = s[q] + h * k3[q];
+    rates(tmp, k4);
+    for (int q = 0; q < 5; ++q) s[q] += h / 6 * (k1[q] + 2 * k2[q] + 2 * k3[q] + k4[q]);
+    if (s[0] < 0) break;
+  }
+  const double slipEnd = s[3];
+  REQUIRE(std::fabs(slipEnd) > 0.2 * vt);  // not a trivial end point
+  for (auto& integrator : integrators()) {
+    TwoDisks d(p, vn, vt);
+    integrate::SystemDynamics dyn(*d.system);
+    // To the separation (the first sample, every tc / 4000, with the centres 2 r apart after
+    // contact), where the slip is measured along the contact's tangent of that moment.
+    bool touched = false, apart = false;
+    State atSeparation = d.state;
+    run(*integrator, dyn, d.state, 2 * tc, tc / 4000, [&](const State& y) {
+      const double gap = std::hypot(y.values[0] - y.values[1], y.values[2] - y.values[3]) - 2 * kR;
+      if (gap < 0) touched = true;
+      if (touched && !apart && gap >= 0) {
+        apart = true;
+        atSeparation = y;
+      }
+    });
+    REQUIRE(apart);
+    const double* y = atSeparation.values.data();
+    const double dx = y[0] - y[1], dy = y[2] - y[3], dist = std::hypot(dx, dy);
+    const double tx = -dy / dist, ty = dx / dist;
+    const double* w = y + d.system->spinOffset();
+    const double slip = (y[4] - y[5]) * tx + (y[6] - y[7]) * ty - kR * w[0] - kR * w[1];
+    INFO(integrator->describe() << ": slip velocity at separation " << slip << " m/s, reduced equations " << slipEnd);
+    // Measured: 1.7e-3 vt (Verlet at dt = 1e-6 s, first order here: the elongation's rate
+    // jumps at first contact) and 4e-4 vt (ARKODE). Without the disks' rotational inertia in
+    // m_t the slip would end at a quite different phase.
+    CHECK_THAT(slip, WithinAbs(slipEnd, 3e-3 * vt));
+  }
+}
