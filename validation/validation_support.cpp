@@ -102,7 +102,7 @@ RunOutcome run(integrate::Integrator& integrator, const model::System& system,
                const State& initial, double tEnd, observe::Observer* observer) {
   integrate::SystemDynamics dynamics(system);
   RunOutcome out;
-  out.final = withModelComponents(system, initial);
+  out.final = system.withModelComponents(initial);
   const Stopwatch watch;
   // The error is measured at tEnd: ARKODE lands its last step there rather than handing
   // out its dense output (Integrator::landAt); Verlet interpolates either way.
@@ -118,16 +118,6 @@ RunOutcome run(integrate::Integrator& integrator, const model::System& system,
   return out;
 }
 
-State withModelComponents(const model::System& system, const State& initial) {
-  const std::size_t n = initial.grainCount, m = system.modelAuxCount();
-  if (m == 0 || initial.auxCount == m) return initial;
-  State s(n, m);
-  std::copy(initial.values.begin(), initial.values.begin() + long(4 * n), s.values.begin());
-  const std::vector<double> aux = system.initialModelAux();
-  std::copy(aux.begin(), aux.end(), s.values.begin() + long(4 * n));
-  s.time = initial.time;
-  return s;
-}
 
 integrate::ArkodeParams arkodeParams(const std::string& table, double rtol, double fixedStep) {
   integrate::ArkodeParams p;

@@ -100,10 +100,6 @@ RunOutcome run(integrate::Integrator& integrator, const model::System& system,
 integrate::ArkodeParams arkodeParams(const std::string& table, double rtol,
                                      double fixedStep = 0.0);
 
-/// initial with the model's own components after the 4N mechanical values (model C: angles
-/// and spins 0, no contact recorded), unless it has them already.
-State withModelComponents(const model::System& system, const State& initial);
-
 /// Largest distance between the positions of the same grain in a and b, in units of sigma.
 double maxPositionDifference(const State& a, const State& b);
 

@@ -39,21 +39,6 @@ void requireGrains(const State& s, const model::System& system) {
                       std::to_string(s.auxCount) + "): use system.model_state(state)");
 }
 
-/// The state with the model's own components after the grains (model C: angles and spins 0,
-/// no contact recorded), unless it has them.
-State modelState(const model::System& system, const State& s) {
-  if (s.grainCount != system.grainCount())
-    throw ConfigError("the state has " + std::to_string(s.grainCount) + " grains, the system " +
-                      std::to_string(system.grainCount()));
-  const std::size_t n = s.grainCount, m = system.modelAuxCount();
-  if (s.auxCount >= m) return s;
-  State out(n, m);
-  std::copy(s.values.begin(), s.values.begin() + long(4 * n), out.values.begin());
-  const std::vector<double> aux = system.initialModelAux();
-  std::copy(aux.begin(), aux.end(), out.values.begin() + long(4 * n));
-  out.time = s.time;
-  return out;
-}
 
 /// The engine's accelerations at the state as an (N, 2) array; timesMass: the forces m_i a_i.
 py::array_t<double> accelerations(System& s, const State& st, bool timesMass) {
@@ -197,7 +182,7 @@ void bindModel(py::module_& m) {
       .def_property_readonly("velocity_dependent", [](const System& s) { return s.system->velocityDependent(); })
       .def("lowest_potential_energy", [](const System& s) { return s.system->lowestPotentialEnergy(); })
       .def_property_readonly("model", [](const System& s) { return modelName(s.system->params().type); }, "A, B or C")
-      .def("model_state", [](const System& s, const State& st) { return modelState(*s.system, st); }, py::arg("state"),
+      .def("model_state", [](const System& s, const State& st) { return s.system->withModelComponents(st); }, py::arg("state"),
            "the state with the model's own components (model C: angles and spins 0, no contact recorded; "
            "A and B: the state itself), what the integrators and the forces of model C need")
       .def("spins", [](const System& s, const State& st) {

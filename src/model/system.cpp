@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <string>
 
 #include "grainpile/core/error.hpp"
 
@@ -87,6 +88,19 @@ double System::kineticEnergy(const double* y) const {
     for (std::size_t i = 0; i < n; ++i) e += 0.5 * inertia_[i] * omega[i] * omega[i];
   }
   return e;
+}
+
+State System::withModelComponents(const State& mech) const {
+  const std::size_t n = grainCount(), m = modelAuxCount();
+  if (mech.grainCount != n)
+    throw ConfigError("the state has " + std::to_string(mech.grainCount) + " grains, the system " + std::to_string(n));
+  if (mech.auxCount >= m) return mech;
+  State s(n, m);
+  std::copy(mech.values.begin(), mech.values.begin() + long(4 * n), s.values.begin());
+  const std::vector<double> aux = initialModelAux();
+  std::copy(aux.begin(), aux.end(), s.values.begin() + long(4 * n));
+  s.time = mech.time;
+  return s;
 }
 
 std::vector<double> System::initialModelAux() const {

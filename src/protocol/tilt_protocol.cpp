@@ -194,13 +194,7 @@ ProtocolState TiltProtocol::initialState() const {
   ps.stage = Stage::Settle;
   ps.state = pile_.initial;
   ps.state.time = 0.0;
-  if (system_->modelAuxCount() > 0) {
-    // Model C: the grains at rest in rotation, no contact recorded yet.
-    const std::vector<double> aux = system_->initialModelAux();
-    ps.state.auxCount = aux.size();
-    ps.state.values.resize(4 * ps.state.grainCount);
-    ps.state.values.insert(ps.state.values.end(), aux.begin(), aux.end());
-  }
+  ps.state = system_->withModelComponents(ps.state);  // model C: no spin, no contact recorded yet
   return ps;
 }
 

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "grainpile/core/params.hpp"
+#include "grainpile/core/state.hpp"
 #include "grainpile/model/base.hpp"
 #include "grainpile/model/contact_law.hpp"
 #include "grainpile/model/pile.hpp"
@@ -122,6 +123,10 @@ class System {
   /// The model components of a state at rest with no contact recorded (modelAuxCount()
   /// values: angles and spins 0, every slot empty).
   std::vector<double> initialModelAux() const;
+  /// mech (its 4N mechanical values) with the model's components after them
+  /// (initialModelAux()), unless it already has at least modelAuxCount() auxiliary ones (then
+  /// mech itself). @throws ConfigError if its grain count is not this system's
+  State withModelComponents(const State& mech) const;
   /// A contact slot's margin: a partner closer than this gap gets a slot [m] (half the
   /// neighbour-list skin).
   double slotMargin() const { return 0.5 * params_.neighbourSkin * sigma_; }

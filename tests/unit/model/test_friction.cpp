@@ -43,14 +43,8 @@ std::vector<std::unique_ptr<integrate::Integrator>> integrators() {
   return all;
 }
 
-/// A state of the model C layout for pile p (angles, spins, empty slots).
-State withModel(const model::System& sys, const State& mech) {
-  const std::vector<double> aux = sys.initialModelAux();
-  State s(mech.grainCount, aux.size());
-  std::copy(mech.values.begin(), mech.values.begin() + long(4 * mech.grainCount), s.values.begin());
-  std::copy(aux.begin(), aux.end(), s.values.begin() + long(4 * mech.grainCount));
-  return s;
-}
+/// A state of the model C layout (angles, spins, empty slots).
+State withModel(const model::System& sys, const State& mech) { return sys.withModelComponents(mech); }
 
 /// One disk resting on the flat floor of a cosine base of zero amplitude (a flat incline once
 /// tilted), at the static overlap of the floor's Hertz law under m g cos(theta).
