@@ -107,6 +107,9 @@ expect_error path-net "observe.path_resolution applies to observe.displacement =
 expect_error amplitude-row "base.amplitude applies to base.type = \"cosine\" only" --set base.amplitude=1e-6
 expect_error drag-no-settle "model.settling_drag_rate acts during settling and quenches only" --set protocol.settle_time=0.0 --set model.settling_drag_rate=50.0
 expect_error quench-no-drag "protocol.quench_time > 0 needs model.settling_drag_rate > 0" --set protocol.quench_time=0.5 --set model.settling_drag_rate=0.0
+expect_error friction-threads "integrator.threads = 2 with model.type = \"C\": model C evaluates its forces on one thread (allowed: 1)" --set model.type=C --set integrator.threads=2 --set pile.order=x
+expect_error friction-range "model.friction must be in .0, 1e.06. (got -0.1)" --set model.type=C --set model.friction=-0.1
+expect_error friction-model-b "model.friction applies to model C only (model.type = \"B\")" --set model.type=B --set model.friction=0.3
 expect_error tsuji-speed "model.reference_speed has no effect with model.tsuji = true" --set model.type=B --set model.tsuji=true --set model.reference_speed=0.2
 expect_error state-and-lattice "pile.spacing_factor has no effect with pile.initial_state" --set "pile.initial_state=\"$good\"" --set pile.spacing_factor=1.1
 expect_error onset-unreachable "observe.onset_distance = 50.* can never be reached" --set observe.onset_distance=50.0
