@@ -21,6 +21,7 @@ Friction::Friction(const System& system)
       zeta_(system.params().friction.tangentialDamping) {}
 
 double Friction::decode(double c, std::size_t i) const {
+  if (c == ContactCode::kEmpty) return c;  // most slots
   const double r = std::nearbyint(c);
   const std::size_t n = system_.grainCount();
   const bool row = system_.baseType() == BaseType::ImmobileRow;
@@ -115,6 +116,30 @@ Friction::Contact Friction::contact(const double* y, std::size_t i, double code,
   return c;
 }
 
+double Friction::gap(const double* y, std::size_t i, double c) const {
+  const std::size_t n = system_.grainCount();
+  const double x = y[i], h = y[n + i], r = system_.radius()[i];
+  if (c >= 0.0) {
+    const auto k = static_cast<std::size_t>(c);
+    // The expressions of contact(), so that both give the same bits.
+    double dx, dy, partnerRadius;
+    if (k < n) {
+      dx = x - y[k];
+      dy = h - y[n + k];
+      partnerRadius = system_.radius()[k];
+    } else {
+      dx = x - system_.baseRow().x()[k - n];
+      dy = h;
+      partnerRadius = system_.baseRow().radius();
+    }
+    const double contactDist = r + partnerRadius;
+    return std::sqrt(dx * dx + dy * dy) - contactDist;
+  }
+  if (c == ContactCode::kLeftWall) return x - r;
+  if (c == ContactCode::kRightWall) return system_.boxWidth() - x - r;
+  return h - system_.cosineBase().floorHeight() - r;
+}
+
 void Friction::law(const Contact& c, double xi, double& ft, double& rate) const {
   const double limit = mu_ * c.fn;
   const double spring = c.kt * xi;
@@ -146,16 +171,18 @@ std::size_t Friction::forces(const double* y, const NeighbourList& list, const C
       torque[j] -= c.armJ * ft;
     }
   };
+  decoded_.resize(n * kSlots);
+  for (std::size_t s = 0; s < n * kSlots; ++s) decoded_[s] = decode(code[s], s / kSlots);
   const auto hasSlot = [&](std::size_t i, double partner) {
     for (std::size_t k = 0; k < kSlots; ++k)
-      if (decode(code[i * kSlots + k], i) == partner) return true;
+      if (decoded_[i * kSlots + k] == partner) return true;
     return false;
   };
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t k = 0; k < kSlots; ++k) {
       const std::size_t s = i * kSlots + k;
       rate[s] = 0.0;
-      const double partner = decode(code[s], i);
+      const double partner = decoded_[s];
       if (partner == ContactCode::kEmpty) continue;
       double gap;
       const Contact c = contact(y, i, partner, gap);
@@ -228,10 +255,9 @@ std::size_t Friction::updateSlots(double t, double* y, const NeighbourList& list
       xi[s] = 0.0;
       continue;
     }
-    double gap;
-    contact(y, s / kSlots, code[s], gap);
-    if (gap >= 0.0) xi[s] = 0.0;
-    if (gap > margin) code[s] = ContactCode::kEmpty;
+    const double g = gap(y, s / kSlots, code[s]);
+    if (g >= 0.0) xi[s] = 0.0;
+    if (g > margin) code[s] = ContactCode::kEmpty;
   }
   std::size_t late = 0;
   const auto ensure = [&](std::size_t i, double partner, double gap) {

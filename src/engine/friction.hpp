@@ -80,9 +80,13 @@ class Friction {
   Contact contact(const double* y, std::size_t i, double code, double& gap) const;
   /// F_t on grain i along t, and xi' of the slot (elongation xi).
   void law(const Contact& c, double xi, double& ft, double& rate) const;
+  /// The gap of grain i to the partner of (decoded, not empty) code c [m] (< 0 touching):
+  /// the geometry of contact() alone.
+  double gap(const double* y, std::size_t i, double c) const;
 
   const model::System& system_;
   double mu_, kappa_, zeta_;
+  mutable std::vector<double> decoded_;  ///< forces(): every slot's decoded code
 };
 
 }  // namespace grainpile::engine::detail
