@@ -680,7 +680,7 @@ def report_friction(work, gp, figures):
            "wall per member, median [s] |", "|---|---|---|---|---|---|---|---|---|---|"] + rows + [""] + lines
     if figures:
         plot_friction(data, figures)
-        pile = {f"mu {mu}": ("0.05", ms, seeds) for (prep, mu), (ms, seeds, _) in data.items() if prep == "pile" and seeds}
+        pile = {f"C, mu {mu}": ("0.05", ms, seeds) for (prep, mu), (ms, seeds, _) in data.items() if prep == "pile" and seeds}
         if pile:
             plot_epoch(pile, figures, "epoch_friction.png", "model C on paper-C's pile (spread 0.05), ARKODE rtol 1e-5")
     return out
