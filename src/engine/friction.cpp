@@ -154,8 +154,8 @@ void Friction::law(const Contact& c, double xi, double& ft, double& rate) const 
   rate = c.vt;
 }
 
-std::size_t Friction::forces(const double* y, const NeighbourList& list, const ContactLists& lists,
-                             double* force, double* torque, double* rate) const {
+void Friction::forces(const double* y, const NeighbourList& list, const ContactLists& lists,
+                      double* force, double* torque, double* rate) const {
   const std::size_t n = system_.grainCount();
   const double* xi = y + system_.elongationOffset();
   const double* code = y + system_.codeOffset();
@@ -193,7 +193,6 @@ std::size_t Friction::forces(const double* y, const NeighbourList& list, const C
     }
   }
   // Touching contacts without a slot: the dashpot alone (xi = 0), no rate.
-  std::size_t late = 0;
   const auto unslotted = [&](std::size_t i, double partner) {
     if (hasSlot(i, partner)) return;
     double gap;
@@ -202,7 +201,6 @@ std::size_t Friction::forces(const double* y, const NeighbourList& list, const C
     double ft, unused;
     law(c, 0.0, ft, unused);
     apply(i, c, ft);
-    ++late;
   };
   const std::uint32_t* first = list.first();
   const std::uint32_t* second = list.second();
@@ -224,7 +222,6 @@ std::size_t Friction::forces(const double* y, const NeighbourList& list, const C
     unslotted(i, ContactCode::kLeftWall);
     unslotted(i, ContactCode::kRightWall);
   }
-  return late;
 }
 
 double Friction::springEnergy(const double* y) const {

@@ -41,10 +41,9 @@ class Friction {
    * The tangential forces of every touching contact of model C, added onto force (2N
    * interleaved, [N]); the torques [N m] into torque (N) and the slot rates xi' into rate
    * (kSlots N). Touching pairs without a slot are found in the neighbour list.
-   * @return the number of touching contacts without a slot
    */
-  std::size_t forces(const double* y, const NeighbourList& list, const ContactLists& lists, double* force,
-                     double* torque, double* rate) const;
+  void forces(const double* y, const NeighbourList& list, const ContactLists& lists, double* force,
+              double* torque, double* rate) const;
   /// The tangential springs' energy sum (1/2) k_t xi^2 over the touching slots [J].
   double springEnergy(const double* y) const;
   /**

@@ -80,17 +80,27 @@ void run(integrate::Integrator& integrator, const integrate::Dynamics& dyn, Stat
   }
 }
 
+/// The disk's acceleration and angular acceleration between 0.02 s (the contact's transient
+/// gone) and 0.05 s; and vx, omega at 0.02 s.
+struct Rates {
+  double a, alpha, vxStart, omegaStart;
+};
+Rates ratesBetween(integrate::Integrator& integrator, DiskOnFloor& d) {
+  integrate::SystemDynamics dyn(*d.system);
+  run(integrator, dyn, d.state, 0.02, 0.02);
+  const double v1 = d.vx(), w1 = d.omega();
+  run(integrator, dyn, d.state, 0.05, 0.05);
+  return {(d.vx() - v1) / 0.03, (d.omega() - w1) / 0.03, v1, w1};
+}
+
 }  // namespace
 
 TEST_CASE("Model C: a disk on an incline rolls at (2/3) g sin(theta) while tan(theta) <= 3 mu", "[model][friction]") {
   const double theta = 20 * kDeg, mu = 0.5;  // tan = 0.36 < 1.5
   for (auto& integrator : integrators()) {
     DiskOnFloor d(modelC(mu, 0.75, 0.5), theta);
-    integrate::SystemDynamics dyn(*d.system);
-    run(*integrator, dyn, d.state, 0.02, 0.02);
-    const double v1 = d.vx(), w1 = d.omega();
-    run(*integrator, dyn, d.state, 0.05, 0.05);
-    const double a = (d.vx() - v1) / 0.03;
+    const Rates r = ratesBetween(*integrator, d);
+    const double a = r.a, w1 = r.omegaStart;
     // The lever arm is r - delta (the contact at the floor): a = g sin / (1 + r^2 / (2 arm^2)).
     const double arm = kR - d.delta;
     const double expected = kG * std::sin(theta) / (1 + kR * kR / (2 * arm * arm));
@@ -107,12 +117,8 @@ TEST_CASE("Model C: beyond tan(theta) = 3 mu the disk slips at g (sin - mu cos)"
   const double theta = 30 * kDeg, mu = 0.1;  // tan = 0.58 > 0.3
   for (auto& integrator : integrators()) {
     DiskOnFloor d(modelC(mu, 0.75, 0.5), theta);
-    integrate::SystemDynamics dyn(*d.system);
-    run(*integrator, dyn, d.state, 0.02, 0.02);
-    const double v1 = d.vx(), w1 = d.omega();
-    run(*integrator, dyn, d.state, 0.05, 0.05);
-    const double a = (d.vx() - v1) / 0.03;
-    const double alpha = (d.omega() - w1) / 0.03;
+    const Rates r = ratesBetween(*integrator, d);
+    const double a = r.a, alpha = r.alpha;
     const double arm = kR - d.delta;
     INFO(integrator->describe() << ": a = " << a);
     CHECK_THAT(a, WithinRel(kG * (std::sin(theta) - mu * std::cos(theta)), 2e-3));
